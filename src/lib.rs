@@ -11,9 +11,11 @@
 //! - [`two_phase`]: reacting gas and the gas stage of the pressure step.
 //! - [`scene`]: scene files (TOML) and the particle layout.
 //! - [`probes`]: measurements for the diagnostics CSV.
+//! - [`profiles`]: velocity profiles along a vertical section.
 //! - [`output`]: VTK frames, the .pvd collection and the CSV.
 //! - [`run`]: a headless run from start to end time, or resumed from a checkpoint.
 //! - [`checkpoint`]: the solver state saved to a file and loaded back bit for bit.
+//! - [`wall_motion`]: prescribed wall motion (the wave paddle).
 //! - [`live`]: a run stepping in a background thread, steered by commands
 //!   and watched through snapshots (the explorer's engine).
 
@@ -26,7 +28,9 @@ pub mod parallel;
 pub mod particles;
 pub mod pressure;
 pub mod probes;
+pub mod profiles;
 pub mod run;
 pub mod scene;
 pub mod solver;
 pub mod two_phase;
+pub mod wall_motion;

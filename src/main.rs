@@ -31,7 +31,7 @@ const EXIT_SECOND_SIGNAL: i32 = 130;
     about = "Two-phase Moving Particle Semi-implicit solver for 2D free-surface flow",
     long_about = "Two-phase Moving Particle Semi-implicit solver for 2D free-surface flow.\n\n\
         Without a subcommand, `mps [CASE]` opens the terminal explorer on CASE \
-        (default: cases/dam_break.toml, until the breaking-wave scene exists).",
+        (default: cases/breaking_wave.toml, the seed's plunging breaker).",
     args_conflicts_with_subcommands = true
 )]
 struct Cli {
@@ -44,7 +44,7 @@ struct Cli {
 /// `mps [CASE]`: the terminal explorer.
 #[derive(Args)]
 struct ExploreArgs {
-    /// Scene file (TOML) to explore [default: cases/dam_break.toml].
+    /// Scene file (TOML) to explore [default: cases/breaking_wave.toml].
     #[arg(conflicts_with = "load")]
     case: Option<PathBuf>,
     /// Open a checkpoint instead of a scene (DIR/checkpoint of `mps run`, or
@@ -67,7 +67,7 @@ struct ExploreArgs {
 }
 
 /// The scene the explorer opens without a CASE argument.
-const DEFAULT_SCENE: &str = "cases/dam_break.toml";
+const DEFAULT_SCENE: &str = "cases/breaking_wave.toml";
 
 #[derive(Subcommand)]
 enum Command {

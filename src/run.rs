@@ -6,6 +6,8 @@
 //! - `frames/frame_NNNNNN.vtu`: particle frames; `frames/diverged.vtu` holds
 //!   the last state of a run that diverged.
 //! - `run.pvd`: every frame with its time, for ParaView.
+//! - `profiles/NAME_KKK.csv`: the scene's velocity profiles, one file per
+//!   requested time ([`crate::profiles`]).
 //! - `checkpoint`: the newest checkpoint, if the run was asked to write them
 //!   ([`Checkpointing`]) or was interrupted; [`resume`] continues from it.
 //!
@@ -18,6 +20,7 @@ use crate::output::pvd::PvdCollection;
 use crate::output::vtk::{PointData, VtkFormat, write_vtu};
 use crate::particles::Kind;
 use crate::probes::ProbeSet;
+use crate::profiles::{self, ProfileSpec};
 use crate::scene::{Scene, SceneError};
 use crate::solver::{Solver, SolverError};
 use std::path::{Path, PathBuf};
@@ -118,11 +121,16 @@ pub struct Recorder {
     started: Instant,
     /// Wall time of the sessions before a resume \[s\].
     wall_offset: f64,
+    profiles: Vec<ProfileSpec>,
+    /// For each profile, the index of the next time to sample.
+    next_profile: Vec<usize>,
+    /// Elevation the profile bins count from (the domain's bottom) \[m\].
+    profile_floor: f64,
 }
 
 impl Recorder {
     /// Fixed diagnostics columns, before the probe columns.
-    pub const COLUMNS: [&'static str; 20] = [
+    pub const COLUMNS: [&'static str; 22] = [
         "step",
         "time",
         "dt",
@@ -141,6 +149,8 @@ impl Recorder {
         "gas_area",
         "gas_x",
         "gas_y",
+        "reacting_x",
+        "reacting_y",
         "beta_at",
         "n0_a2",
     ];
@@ -165,6 +175,9 @@ impl Recorder {
             kind_codes: Vec::new(),
             started: Instant::now(),
             wall_offset: 0.0,
+            next_profile: vec![0; scene.profiles.len()],
+            profiles: scene.profiles.clone(),
+            profile_floor: scene.domain.min.y,
         }
     }
 
@@ -218,6 +231,38 @@ impl Recorder {
         Ok(recorder)
     }
 
+    /// Writes every profile whose next time the solver has reached.
+    pub fn record_profiles(&mut self, solver: &Solver) -> Result<(), RunError> {
+        for (spec, next) in self.profiles.iter().zip(&mut self.next_profile) {
+            while *next < spec.times.len() && reached(spec.times[*next], solver.time) {
+                let path = spec.path(&self.out, *next);
+                if let Some(dir) = path.parent() {
+                    std::fs::create_dir_all(dir).map_err(io_error(dir))?;
+                }
+                let bins = spec.sample(&solver.particles, self.profile_floor);
+                profiles::write(
+                    &path,
+                    spec,
+                    spec.times[*next],
+                    solver.time,
+                    solver.step,
+                    &bins,
+                )
+                .map_err(io_error(&path))?;
+                *next += 1;
+            }
+        }
+        Ok(())
+    }
+
+    /// Marks the profile times up to `time` \[s\] as written (a resumed run
+    /// wrote them before its checkpoint).
+    fn skip_profiles_to(&mut self, time: f64) {
+        for (spec, next) in self.profiles.iter().zip(&mut self.next_profile) {
+            *next = spec.times.iter().filter(|&&t| reached(t, time)).count();
+        }
+    }
+
     /// Wall time since the run started \[s\], across resumes.
     pub fn wall_seconds(&self) -> f64 {
         self.wall_offset + self.started.elapsed().as_secs_f64()
@@ -233,6 +278,7 @@ impl Recorder {
         let report = solver.last_report;
         let n_gas = solver.particles.count(Kind::Gas);
         let gas_centroid = solver.particles.centroid(Kind::Gas);
+        let reacting_centroid = solver.reacting_centroid();
         self.row.clear();
         self.row.extend([
             solver.step as f64,
@@ -255,6 +301,8 @@ impl Recorder {
             n_gas as f64 * solver.spacing * solver.spacing,
             gas_centroid.x,
             gas_centroid.y,
+            reacting_centroid.x,
+            reacting_centroid.y,
             solver.two_phase.beta_at,
             solver.two_phase.n0_a2,
         ]);
@@ -340,6 +388,7 @@ pub fn prepare_output(out: &Path, overwrite: bool) -> Result<(), RunError> {
         "diagnostics.csv",
         "run.pvd",
         "frames",
+        "profiles",
         checkpoint::FILE_NAME,
     ]
     .iter()
@@ -413,6 +462,7 @@ pub fn run_checkpointed(
         wall_seconds: 0.0,
     };
     recorder.record_row(&solver)?;
+    recorder.record_profiles(&solver)?;
     if options.vtk_every.is_some() {
         recorder.write_numbered_frame(&solver)?;
     }
@@ -464,6 +514,7 @@ pub fn resume(
     let frames = dir.join("frames");
     std::fs::create_dir_all(&frames).map_err(io_error(&frames))?;
     let mut recorder = Recorder::resume(&restored.scene, dir, &schedule)?;
+    recorder.skip_profiles_to(solver.time);
     let run = Session {
         scene: &restored.scene,
         out: dir,
@@ -490,9 +541,7 @@ impl Session<'_> {
         schedule: &mut RunProgress,
         progress: &mut dyn FnMut(&Solver),
     ) -> Result<RunSummary, RunError> {
-        // A step that would overshoot the end by less than this is shortened to end on it.
         let end = schedule.until;
-        let reached = |at: f64, time: f64| time >= at * (1.0 - 1e-12);
         while !reached(end, solver.time) {
             let remaining = end - solver.time;
             if let Err(error) = solver.step_at_most(remaining) {
@@ -501,6 +550,7 @@ impl Session<'_> {
                 return Err(RunError::Diverged { error, last_frame });
             }
             progress(solver);
+            recorder.record_profiles(solver)?;
             let done = reached(end, solver.time);
             if reached(schedule.next_row, solver.time) || done {
                 recorder.record_row(solver)?;
@@ -555,6 +605,12 @@ impl Session<'_> {
         checkpoint::save(&path, solver, self.scene, Some(schedule))?;
         Ok(path)
     }
+}
+
+/// Whether `time` has reached the mark `at` (up to rounding: a run that
+/// lands on a time by summing steps may fall short of it by an ulp or so).
+fn reached(at: f64, time: f64) -> bool {
+    time >= at * (1.0 - 1e-12)
 }
 
 /// Moves a schedule mark past `time` in steps of `every`, adding exactly as

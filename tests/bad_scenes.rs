@@ -84,6 +84,11 @@ fn every_error_kind_has_a_fixture() {
         "interval",
         "no_fluid",
         "too_many_particles",
+        "wall_motion_type",
+        "wall_motion_travel",
+        "wall_motion_period",
+        "wall_motion_missing_file",
+        "profile_times",
     ] {
         assert!(
             names.contains(&format!("{kind}.toml")),

@@ -110,3 +110,49 @@ fn dam_break_finer_resolutions_fill_the_column() {
         assert_eq!(p.count(Kind::Liquid), columns * rows, "l0 = {spacing}");
     }
 }
+
+#[test]
+fn breaking_wave_matches_the_seed_layout() {
+    // method.md §6: l0 = 2 mm, about 16,500 particles of both phases, a
+    // paddle 0.2 m offshore of the toe of a 1/10 slope, H = 1.96 cm,
+    // T = 0.777 s.
+    let (scene, p) = load("breaking_wave.toml");
+    assert_eq!(scene.spacing, 0.002);
+    let fluid = p.count(Kind::Liquid) + p.count(Kind::Gas);
+    assert!(
+        (15_000..=18_000).contains(&fluid),
+        "{fluid} fluid particles"
+    );
+    assert!(p.count(Kind::Gas) > 0);
+    let paddle: Vec<_> = scene.walls.iter().filter(|w| w.motion.is_some()).collect();
+    assert_eq!(paddle.len(), 1, "one moving wall, the paddle");
+    let motion = paddle[0].motion.as_ref().unwrap();
+    assert_eq!(motion.direction.x, 1.0);
+    match &motion.law {
+        mps::wall_motion::MotionLaw::Sine { period, .. } => assert_eq!(*period, 0.777),
+        other => panic!("a piston paddle follows a sine, got {other:?}"),
+    }
+    // The paddle's face is at x = 0 and the toe 0.2 m onshore of it: no
+    // liquid behind the paddle, and the bed is flat up to x = 0.2 m.
+    let liquid_x = p
+        .position
+        .iter()
+        .zip(&p.kind)
+        .filter(|(_, k)| **k == Kind::Liquid)
+        .map(|(r, _)| r.x)
+        .fold(f64::INFINITY, f64::min);
+    assert!((liquid_x - 0.001).abs() < 1e-9, "{liquid_x}");
+    let gauges: Vec<_> = scene
+        .probes
+        .iter()
+        .filter_map(|pr| match pr.kind {
+            ProbeKind::WaveGauge { x } => Some(x),
+            _ => None,
+        })
+        .collect();
+    assert!(
+        gauges.iter().any(|&x| x > 0.0 && x < 0.2),
+        "a gauge over the flat bed"
+    );
+    assert!(gauges.iter().any(|&x| x > 0.2), "a gauge on the slope");
+}

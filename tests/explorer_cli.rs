@@ -59,14 +59,14 @@ fn without_a_terminal_the_explorer_refuses_and_writes_nothing() {
 }
 
 #[test]
-fn without_a_case_the_default_scene_is_the_dam_break() {
+fn without_a_case_the_default_scene_is_the_breaking_wave() {
     // In an empty folder the default scene path does not resolve: the error
     // names it, which shows which scene the explorer would open.
     let dir = tempfile::tempdir().unwrap();
     let out = mps(&[], dir.path());
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("cases/dam_break.toml"), "{stderr}");
+    assert!(stderr.contains("cases/breaking_wave.toml"), "{stderr}");
 }
 
 #[test]

@@ -37,7 +37,7 @@ pub const FILE_NAME: &str = "checkpoint";
 /// The version this build writes and the only one it reads. Bump it whenever
 /// the payload changes: an old file is then refused with a clear message
 /// instead of being misread.
-pub const FORMAT_VERSION: u32 = 6;
+pub const FORMAT_VERSION: u32 = 7;
 
 const MAGIC: &[u8; 8] = b"MPSCHKPT";
 /// Magic, version, payload length, checksum.
@@ -155,9 +155,15 @@ pub fn decode(data: &[u8], path: &Path) -> Result<Restored, CheckpointError> {
             source,
         }
     })?;
+    let mut solver = decoded.solver;
+    solver.moving_walls = scene.moving_walls(&solver.particles).map_err(|m| {
+        invalid(format!(
+            "the particles do not fit the stored scene's moving walls: {m}"
+        ))
+    })?;
     Ok(Restored {
         scene,
-        solver: decoded.solver,
+        solver,
         progress: decoded.progress,
     })
 }

@@ -16,7 +16,8 @@ use ratatui::widgets::Widget;
 
 /// Which class colours a cell holding several: the rare and interesting
 /// first. Reacting gas is what the coupling acts on, gas pockets are what an
-/// engineer looks for inside the liquid, and walls and dummies never move.
+/// engineer looks for inside the liquid, and walls and dummies only frame the
+/// flow.
 pub const PRECEDENCE: [DisplayClass; 5] = [
     DisplayClass::ReactingGas,
     DisplayClass::Gas,

@@ -543,6 +543,7 @@ mod tests {
             geometry: WallGeometry::Tank { min, max },
             layers: 2,
             dummy_layers: 2,
+            motion: None,
         }
     }
 
@@ -574,6 +575,7 @@ mod tests {
                 vtk_interval: None,
             },
             probes: Vec::<ProbeSpec>::new(),
+            profiles: Vec::new(),
         }
     }
 
@@ -659,6 +661,7 @@ mod tests {
             },
             layers: 2,
             dummy_layers: 2,
+            motion: None,
         }
     }
 
@@ -761,6 +764,7 @@ mod tests {
             },
             layers: 2,
             dummy_layers: 2,
+            motion: None,
         };
         let above = rect(v(0.0, 0.1), v(0.2, 0.2), Operation::Add);
         let below = rect(v(0.0, 0.0), v(0.2, 0.1), Operation::Add);

@@ -11,6 +11,8 @@
 //!
 //! The format is documented field by field in `docs/scene-format.md`.
 
+mod motion;
+mod profile;
 mod reader;
 
 use super::geometry::{self, LayoutProblem};
@@ -102,6 +104,8 @@ struct WallPlaces {
     min: Span,
     max: Span,
     points: Vec<Span>,
+    /// The `motion` table, or the wall's header without one.
+    motion: Span,
 }
 
 /// A coordinate for messages: at most 6 decimals, no trailing zeros.
@@ -150,6 +154,7 @@ fn read_scene(root: &Table<'_>) -> Result<Scene, SceneError> {
             "two_phase",
             "output",
             "probe",
+            "profile",
         ],
         "the file's top level",
         misplaced,
@@ -229,7 +234,7 @@ fn read_scene(root: &Table<'_>) -> Result<Scene, SceneError> {
     let mut walls = Vec::new();
     let mut wall_places = Vec::new();
     for t in &wall_tables {
-        let (wall, places) = read_wall(t)?;
+        let (wall, places) = read_wall(t, gravity.norm())?;
         walls.push(wall);
         wall_places.push(places);
     }
@@ -246,6 +251,13 @@ fn read_scene(root: &Table<'_>) -> Result<Scene, SceneError> {
             &mut columns,
         )?);
     }
+
+    let mut profile_names = Vec::new();
+    let profiles = root
+        .tables("profile")?
+        .iter()
+        .map(|t| profile::read_profile(t, spacing.value, &domain.value, &mut profile_names))
+        .collect::<Result<Vec<_>, _>>()?;
 
     let scene = Scene {
         source: src.file.to_path_buf(),
@@ -265,13 +277,40 @@ fn read_scene(root: &Table<'_>) -> Result<Scene, SceneError> {
         two_phase,
         output,
         probes,
+        profiles,
     };
 
     // Checks on the whole scene, before anything is allocated: the count.
     geometry::check_estimate(&scene)
         .map_err(|p| src.error(&spacing.span, p.field(), p.message(scene.spacing)))?;
-    // Every wall and dummy particle inside the domain.
-    if let Some(b) = geometry::boundary_points(&scene)
+    // Every wall and dummy particle inside the domain, and a moving wall's
+    // over its whole travel.
+    let boundary = geometry::boundary_points(&scene);
+    for b in &boundary {
+        let Some(motion) = &scene.walls[b.wall].motion else {
+            continue;
+        };
+        let (back, forth) = motion.travel();
+        for offset in [back, forth] {
+            let p = b.position + motion.direction * offset;
+            if !scene.domain.contains(p) {
+                return Err(src.error(
+                    &wall_places[b.wall].motion,
+                    format!("wall[{}].motion", b.wall),
+                    format!(
+                        "the moving wall travels {} m to {} m along {}, which takes a particle \
+                         to {}, outside the domain {}; enlarge the domain",
+                        num(back),
+                        num(forth),
+                        show(motion.direction),
+                        show(p),
+                        show_box(&scene.domain)
+                    ),
+                ));
+            }
+        }
+    }
+    if let Some(b) = boundary
         .into_iter()
         .find(|b| !scene.domain.contains(b.position))
     {
@@ -598,8 +637,8 @@ fn read_region(t: &Table<'_>, domain: &Aabb) -> Result<Region, SceneError> {
     })
 }
 
-fn read_wall(t: &Table<'_>) -> Result<(Wall, WallPlaces), SceneError> {
-    const COMMON: [&str; 3] = ["type", "layers", "dummy_layers"];
+fn read_wall(t: &Table<'_>, g: f64) -> Result<(Wall, WallPlaces), SceneError> {
+    const COMMON: [&str; 4] = ["type", "layers", "dummy_layers", "motion"];
     let kind = t
         .choice("type", &["tank", "polyline"])?
         .ok_or_else(|| {
@@ -632,6 +671,7 @@ fn read_wall(t: &Table<'_>) -> Result<(Wall, WallPlaces), SceneError> {
         min: t.span().clone(),
         max: t.span().clone(),
         points: Vec::new(),
+        motion: t.place("motion"),
     };
     let geometry = if kind == "tank" {
         let (min, max) = read_box(
@@ -686,11 +726,13 @@ fn read_wall(t: &Table<'_>) -> Result<(Wall, WallPlaces), SceneError> {
             points: points.value.iter().map(|p| p.value).collect(),
         }
     };
+    let motion = motion::read_motion(t, g)?;
     Ok((
         Wall {
             geometry,
             layers,
             dummy_layers,
+            motion,
         },
         places,
     ))

@@ -12,7 +12,9 @@ pub use load::SceneError;
 
 use crate::particles::{Particles, Vec2};
 use crate::probes::ProbeSpec;
+use crate::profiles::ProfileSpec;
 use crate::solver::settings::{GasSettings, Physics, SolverSettings, TwoPhaseSettings};
+use crate::wall_motion::{MovingWalls, WallMotion};
 use std::path::{Path, PathBuf};
 
 /// A validated scene. All lengths in metres, times in seconds.
@@ -43,6 +45,8 @@ pub struct Scene {
     pub two_phase: TwoPhaseSettings,
     pub output: OutputSettings,
     pub probes: Vec<ProbeSpec>,
+    /// Velocity profiles written at chosen times (`[[profile]]`).
+    pub profiles: Vec<ProfileSpec>,
 }
 
 /// An axis-aligned box.
@@ -122,6 +126,8 @@ pub struct Wall {
     pub layers: usize,
     /// Layers of dummy particles behind them (number density only).
     pub dummy_layers: usize,
+    /// `None` for a fixed wall.
+    pub motion: Option<WallMotion>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -159,5 +165,52 @@ impl Scene {
     /// walls, then the wall and dummy layers.
     pub fn build_particles(&self) -> Result<Particles, SceneError> {
         geometry::build_particles(self)
+    }
+
+    /// The walls with a `motion`, and which of `particles` belong to each.
+    /// `particles` must be this scene's set as [`Scene::build_particles`]
+    /// made it, possibly advanced in time: particles are found by id, and
+    /// the rest positions are the layout's, not the current ones. An error
+    /// says how `particles` does not fit the layout.
+    pub fn moving_walls(&self, particles: &Particles) -> Result<MovingWalls, String> {
+        let mut walls = MovingWalls::default();
+        if self.walls.iter().all(|w| w.motion.is_none()) {
+            return Ok(walls);
+        }
+        let boundary = geometry::boundary_points(self);
+        let n = particles.len();
+        let Some(first_id) = n.checked_sub(boundary.len()) else {
+            return Err(format!(
+                "{n} particles, but the scene lays out {} wall and dummy particles",
+                boundary.len()
+            ));
+        };
+        let mut index_of = vec![u32::MAX; n];
+        for (i, &id) in particles.id.iter().enumerate() {
+            match index_of.get_mut(id as usize) {
+                Some(slot) if *slot == u32::MAX => *slot = i as u32,
+                _ => return Err(format!("particle ids are not 0..{n} each once")),
+            }
+        }
+        for (w, wall) in self.walls.iter().enumerate() {
+            let Some(motion) = &wall.motion else { continue };
+            let mut members = Vec::new();
+            let mut rest = Vec::new();
+            for (k, b) in boundary.iter().enumerate().filter(|(_, b)| b.wall == w) {
+                let i = index_of[first_id + k];
+                if particles.kind[i as usize] != b.kind {
+                    return Err(format!(
+                        "particle {} is {}, the layout of wall {w} has a {} there",
+                        first_id + k,
+                        particles.kind[i as usize].name(),
+                        b.kind.name()
+                    ));
+                }
+                members.push(i);
+                rest.push(b.position);
+            }
+            walls.push(motion.clone(), members, rest);
+        }
+        Ok(walls)
     }
 }

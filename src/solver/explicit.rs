@@ -1,8 +1,9 @@
 //! The explicit part of the step (method.md §3.1): viscosity and gravity give
 //! the provisional velocity `u* = u + Δt (ν ∇²u + g)`, and particles move to
-//! `r* = r + Δt u*`. Wall and dummy particles have zero velocity in the
-//! viscous sum, which makes the walls no-slip. Each fluid particle uses the
-//! kinematic viscosity of its own phase.
+//! `r* = r + Δt u*`. Wall and dummy particles enter the viscous sum with
+//! their prescribed velocity (zero unless the wall moves), which makes the
+//! walls no-slip. Each fluid particle uses the kinematic viscosity of its
+//! own phase; `[gas] weightless` drops the gas's gravity.
 
 use super::Solver;
 use super::settings::ReactingMotion;
@@ -33,6 +34,10 @@ pub(super) fn apply(s: &mut Solver, dt: f64) {
         }
         _ => None,
     };
+    let gas_weight = match &s.gas {
+        Some(g) if g.settings.weightless => 0.0,
+        _ => 1.0,
+    };
 
     s.scratch
         .par_iter_mut()
@@ -59,7 +64,8 @@ pub(super) fn apply(s: &mut Solver, dt: f64) {
                 }
             }
             let weight = match light {
-                Some((reacting, ratio)) if reacting[i] => gravity * ratio,
+                Some((reacting, ratio)) if reacting[i] => gravity * (ratio * gas_weight),
+                _ if p.kind[i] == Kind::Gas => gravity * gas_weight,
                 _ => gravity,
             };
             *acceleration = viscous * (nu * laplacian) + weight;

@@ -24,6 +24,7 @@ use crate::pressure::{PressureRole, PressureSystem};
 use crate::scene::{Aabb, FluidProperties, Scene, SceneError};
 use crate::two_phase::GasPhase;
 use crate::two_phase::reacting::ReactingGasRule;
+use crate::wall_motion::MovingWalls;
 use rayon::prelude::*;
 use settings::{Physics, SolverSettings, TwoPhaseSettings};
 use std::time::{Duration, Instant};
@@ -104,6 +105,9 @@ pub struct Solver {
     /// Neighbours within the density radius at `r*` (step-function weight).
     pub neighbour_count: Vec<u32>,
     pub pressure_system: PressureSystem,
+    /// Walls the scene moves (the wave paddle); empty for fixed walls, and
+    /// then no pass runs for them.
+    pub moving_walls: MovingWalls,
     /// Report of the last step, `None` before the first.
     pub last_report: Option<StepReport>,
     pub times: StageTimes,
@@ -116,8 +120,12 @@ pub struct Solver {
 impl Solver {
     /// A solver at t = 0 for a scene.
     pub fn from_scene(scene: &Scene) -> Result<Solver, SceneError> {
-        let particles = scene.build_particles()?;
-        Ok(Solver::new(
+        let mut particles = scene.build_particles()?;
+        let moving_walls = scene
+            .moving_walls(&particles)
+            .expect("a scene's own layout fits its moving walls");
+        moving_walls.place(&mut particles, 0.0);
+        let mut solver = Solver::new(
             particles,
             scene.spacing,
             scene.domain,
@@ -127,7 +135,9 @@ impl Solver {
             scene.solver.clone(),
         )
         .with_two_phase(scene.two_phase.clone())
-        .with_gas(scene.gas.clone()))
+        .with_gas(scene.gas.clone());
+        solver.moving_walls = moving_walls;
+        Ok(solver)
     }
 
     /// The same solver with gas properties; builds the gas phase if there
@@ -172,6 +182,7 @@ impl Solver {
             number_density: vec![0.0; n],
             neighbour_count: vec![0; n],
             pressure_system: PressureSystem::new(n),
+            moving_walls: MovingWalls::default(),
             last_report: None,
             times: StageTimes::default(),
             scratch: vec![Vec2::zeros(); n],
@@ -235,9 +246,18 @@ impl Solver {
 
     /// Advances by one time step no longer than `limit` \[s\] (to land on an
     /// end time). Only the Courant step is checked against `dt_min`.
+    ///
+    /// A remaining time between one and two steps is split in halves, so the
+    /// landing step is never a sliver: the pressure scales as `1/Δt²` and its
+    /// velocity correction as `1/Δt`, so a step of a few microseconds kicks
+    /// the particles hard.
     pub fn step_at_most(&mut self, limit: f64) -> Result<StepReport, SolverError> {
         let courant_dt = self.next_time_step();
-        let dt = courant_dt.min(limit);
+        let dt = if limit > courant_dt && limit < 2.0 * courant_dt {
+            0.5 * limit
+        } else {
+            courant_dt.min(limit)
+        };
         if courant_dt < self.settings.dt_min {
             return Err(SolverError::TimeStepTooSmall {
                 dt: courant_dt,
@@ -266,6 +286,11 @@ impl Solver {
         explicit::apply(self, dt);
         if self.physics.collision {
             collision::apply(self, dt);
+        }
+        // Walls go where they will be at the end of the step, so that the
+        // number density and the pressure solve see them there.
+        if !self.moving_walls.is_empty() {
+            self.moving_walls.place(&mut self.particles, self.time + dt);
         }
         let t = self.lap(t, |s| &mut s.explicit);
 
@@ -436,6 +461,29 @@ impl Solver {
     /// Number of reacting gas particles in the last step.
     pub fn reacting_count(&self) -> usize {
         self.gas.as_ref().map_or(0, |g| g.reacting_count())
+    }
+
+    /// Mean position of the reacting gas \[m\] (entrained air); NaN if none.
+    pub fn reacting_centroid(&self) -> Vec2 {
+        let Some(gas) = &self.gas else {
+            return Vec2::repeat(f64::NAN);
+        };
+        let (mut sum, mut n) = (Vec2::zeros(), 0usize);
+        for (r, _) in self
+            .particles
+            .position
+            .iter()
+            .zip(&gas.reacting)
+            .filter(|(_, m)| **m)
+        {
+            sum += r;
+            n += 1;
+        }
+        if n == 0 {
+            Vec2::repeat(f64::NAN)
+        } else {
+            sum / n as f64
+        }
     }
 
     /// Whether particle `i` was reacting gas in the last step.

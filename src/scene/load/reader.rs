@@ -283,6 +283,29 @@ impl<'a> Table<'a> {
         })
     }
 
+    /// An array of numbers `[a, b, ...]`, each with its own span.
+    pub fn req_numbers(&self, key: &str, what: &str) -> Result<At<Vec<At<f64>>>, SceneError> {
+        let v = self.get(key).ok_or_else(|| self.missing(key, what))?;
+        let field = self.field(key);
+        let DeValue::Array(items) = v.get_ref() else {
+            return Err(self.wrong_type(field, v, "an array of numbers [a, b, ...]"));
+        };
+        let numbers = items
+            .iter()
+            .enumerate()
+            .map(|(k, x)| {
+                self.number(format!("{field}[{k}]"), x).map(|value| At {
+                    value,
+                    span: x.span(),
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(At {
+            value: numbers,
+            span: v.span(),
+        })
+    }
+
     pub fn string(&self, key: &str) -> Result<Option<At<&'a str>>, SceneError> {
         self.get(key)
             .map(|v| match v.get_ref() {

@@ -1,0 +1,184 @@
+#!/usr/bin/env python3
+"""Analyse a run of cases/breaking_wave.toml: incident wave, breaking point,
+breaker height and depth, the kinematic breaking check, and snapshots.
+
+    mps run cases/breaking_wave.toml --vtk-ascii --vtk-every 0.01 --out out/bw
+    python3 tools/breaking_wave.py out/bw [--figure docs/figures/breaking_wave.png]
+
+Reads `diagnostics.csv` (the gauges, the reacting-gas count) and the ASCII
+frames. Needs numpy (and matplotlib for --figure).
+
+Definitions (a 2D flume, still-water depth h = 0.08 m at the paddle, the
+slope's toe at x = 0.2 m, slope 1/10):
+- incident wave: zero-up-crossing waves of `eta_flat` about its mean over
+  the record; height = crest - trough of each wave, period = time between
+  up-crossings (interpolated);
+- the free surface at x: the highest liquid particle within l0 of x, plus
+  l0/2 (the gauges' rule);
+- onset of breaking: the first frame in which the front face of the crest
+  overhangs: some column ahead of the crest holds liquid above a gap of at
+  least 3 l0 of air; the breaking point x_b is the crest's x in that frame;
+- breaker height H_b = crest elevation - the lowest surface within 0.3 m
+  offshore of the crest; breaker depth h_b = still-water depth at x_b;
+- kinematic check: the largest horizontal velocity of the liquid within
+  2 l0 of the crest's top over the crest's speed (dx_crest/dt over the two
+  frames before), at the onset.
+"""
+import csv
+import glob
+import os
+import re
+import sys
+
+import numpy as np
+
+L0 = 0.002
+DEPTH = 0.08
+TOE = 0.2
+SLOPE = 0.1
+
+
+def still_depth(x):
+    return DEPTH - max(0.0, x - TOE) * SLOPE
+
+
+def read_frame(path):
+    text = open(path).read()
+    points = re.search(r"<Points>\s*<DataArray[^>]*>([^<]*)<", text)
+    xyz = np.array(points.group(1).split(), float).reshape(-1, 3)
+
+    def array(name, components):
+        m = re.search(r'Name="%s"[^>]*format="ascii"[^>]*>([^<]*)<' % name, text)
+        if m is None:
+            sys.exit(f"{path}: no ASCII array {name} (run with --vtk-ascii)")
+        v = np.array(m.group(1).split(), float)
+        return v.reshape(-1, components) if components > 1 else v
+
+    return xyz[:, :2], array("velocity", 3)[:, :2], array("kind", 1).astype(int)
+
+
+def frame_times(run):
+    pvd = open(os.path.join(run, "run.pvd")).read()
+    entries = re.findall(r'timestep="([^"]+)"[^>]*file="([^"]+)"', pvd)
+    return [(float(t), os.path.join(run, f)) for t, f in entries]
+
+
+def surface(r, kind, xs):
+    """Surface elevation at each x of xs (NaN where no liquid)."""
+    liquid = r[kind == 0]
+    out = np.full(len(xs), np.nan)
+    order = np.argsort(liquid[:, 0])
+    lx = liquid[order, 0]
+    ly = liquid[order, 1]
+    for k, x in enumerate(xs):
+        a, b = np.searchsorted(lx, [x - L0, x + L0])
+        if b > a:
+            out[k] = ly[a:b].max() + 0.5 * L0
+    return out
+
+
+def overhang(r, kind, x_crest):
+    """x of the first column ahead of the crest with liquid above >= 3 l0 of
+    air, or None."""
+    liquid = r[kind == 0]
+    for x in np.arange(x_crest, x_crest + 0.15, L0):
+        col = np.sort(liquid[np.abs(liquid[:, 0] - x) < 0.5 * L0, 1])
+        if len(col) < 4:
+            continue
+        gaps = np.diff(col)
+        k = np.argmax(gaps)
+        if gaps[k] >= 3 * L0 and len(col) - 1 - k >= 2:
+            return x
+    return None
+
+
+def zero_crossing_waves(t, eta):
+    mean = np.nanmean(eta)
+    d = eta - mean
+    ups = [t[i] - d[i] * (t[i + 1] - t[i]) / (d[i + 1] - d[i])
+           for i in range(len(d) - 1) if d[i] < 0 <= d[i + 1]]
+    waves = []
+    for a, b in zip(ups, ups[1:]):
+        m = (t >= a) & (t < b)
+        waves.append((a, b - a, eta[m].max() - eta[m].min()))
+    return mean, waves
+
+
+def main():
+    if len(sys.argv) < 2:
+        sys.exit(__doc__)
+    run = sys.argv[1]
+    figure = sys.argv[sys.argv.index("--figure") + 1] if "--figure" in sys.argv else None
+    rows = list(csv.DictReader(open(os.path.join(run, "diagnostics.csv"))))
+    t = np.array([float(r["time"]) for r in rows])
+    eta = np.array([float(r["eta_flat"]) for r in rows])
+    reacting = np.array([float(r["n_reacting"]) for r in rows])
+
+    mean, waves = zero_crossing_waves(t, eta)
+    print(f"eta_flat (x = 0.1 m): mean level {mean:.4f} m")
+    for start, period, height in waves:
+        print(f"  wave from t = {start:.3f} s: period {period:.3f} s, height {100 * height:.2f} cm")
+
+    frames = frame_times(run)
+    xs = np.arange(0.3, 1.3, L0)
+    track = []
+    onset = None
+    for time, path in frames:
+        r, u, kind = read_frame(path)
+        eta_x = surface(r, kind, xs)
+        k = int(np.nanargmax(eta_x))
+        x_c, y_c = xs[k], eta_x[k]
+        track.append((time, x_c, y_c))
+        if onset is None and time > 0.5:
+            x_o = overhang(r, kind, x_c)
+            if x_o is not None:
+                liquid = (kind == 0) & (np.hypot(r[:, 0] - x_c, r[:, 1] - (y_c - 0.5 * L0)) < 2 * L0)
+                u_crest = u[liquid, 0].max()
+                back = np.where(xs >= x_c - 0.3)[0][0]
+                trough = np.nanmin(eta_x[back:k + 1])
+                onset = dict(time=time, x=x_c, crest=y_c, trough=trough, overhang=x_o,
+                             u_crest=u_crest, frame=path)
+    if onset is None:
+        print("no overturning found")
+    else:
+        i = [tr[0] for tr in track].index(onset["time"])
+        (t0, x0, _), (t1, x1, _) = track[i - 2], track[i]
+        c = (x1 - x0) / (t1 - t0)
+        hb = onset["crest"] - onset["trough"]
+        db = still_depth(onset["x"])
+        print(f"onset of breaking (front face overhangs) at t = {onset['time']:.3f} s, "
+              f"crest at x_b = {onset['x']:.3f} m, overhang at x = {onset['overhang']:.3f} m")
+        print(f"  breaker height H_b = {100 * hb:.2f} cm (crest {onset['crest']:.4f} m, "
+              f"trough {onset['trough']:.4f} m), breaker depth h_b = {100 * db:.2f} cm, "
+              f"H_b/h_b = {hb / db:.2f}")
+        print(f"  crest speed c = {c:.3f} m/s (over {t1 - t0:.3f} s), crest particle u = "
+              f"{onset['u_crest']:.3f} m/s, u/c = {onset['u_crest'] / c:.2f}")
+    peak = int(np.argmax(reacting))
+    print(f"reacting gas: first at t = {t[np.argmax(reacting > 0)]:.3f} s, peak {reacting[peak]:.0f} "
+          f"at t = {t[peak]:.3f} s, {reacting[-1]:.0f} at t = {t[-1]:.3f} s")
+
+    if figure:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        want = [float(a) for a in sys.argv[sys.argv.index("--figure") + 2:]] or \
+            [1.7, 1.8, 1.9, 2.0, 2.1, 2.2]
+        chosen = [min(frames, key=lambda f: abs(f[0] - w)) for w in want]
+        fig, axes = plt.subplots(len(chosen), 1, figsize=(9, 1.7 * len(chosen)), sharex=True)
+        for ax, (time, path) in zip(np.atleast_1d(axes), chosen):
+            r, u, kind = read_frame(path)
+            for code, colour, size in [(2, "0.5", 1), (3, "0.75", 1), (0, "tab:blue", 1.5),
+                                       (1, "tab:orange", 1.5), (4, "red", 4)]:
+                m = kind == code
+                ax.scatter(r[m, 0], r[m, 1], s=size, c=colour, linewidths=0)
+            ax.set_xlim(0.5, 1.15)
+            ax.set_ylim(0.04, 0.14)
+            ax.set_aspect("equal")
+            ax.text(0.51, 0.125, f"t = {time:.2f} s", fontsize=9)
+        np.atleast_1d(axes)[-1].set_xlabel("x [m]  (water blue, air orange, reacting air red, walls grey)")
+        fig.savefig(figure, dpi=110, bbox_inches="tight")
+        print(f"wrote {figure}")
+
+
+if __name__ == "__main__":
+    main()

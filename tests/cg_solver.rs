@@ -8,7 +8,11 @@ use mps::pressure::sparse::CsrMatrix;
 use mps::solver::settings::Preconditioner;
 use nalgebra::{DMatrix, DVector};
 
-const BOTH: [Preconditioner; 2] = [Preconditioner::Jacobi, Preconditioner::IncompleteCholesky];
+const ALL: [Preconditioner; 3] = [
+    Preconditioner::Jacobi,
+    Preconditioner::IncompleteCholesky,
+    Preconditioner::ParallelIncompleteCholesky,
+];
 
 /// Small deterministic generator (xorshift64*), uniform in [0, 1).
 struct Rng(u64);
@@ -149,7 +153,7 @@ fn pcg_matches_dense_solve() {
         let a = mps_matrix(nx, ny, seed);
         let b = random_vector(a.rows(), seed + 100);
         let exact = dense_solve(&a, &b);
-        for pre in BOTH {
+        for pre in ALL {
             for x0 in [vec![0.0; a.rows()], random_vector(a.rows(), seed + 200)] {
                 let (x, out) = solve(&a, &b, &x0, pre, 1e-13, 10_000);
                 let err = relative_error(&x, &exact);
@@ -193,7 +197,7 @@ fn bit_identical_with_one_and_two_threads() {
     // 12,000 unknowns: several reduction chunks.
     let a = mps_matrix(120, 100, 6);
     let b = random_vector(a.rows(), 7);
-    for pre in BOTH {
+    for pre in ALL {
         let run = |threads: usize| {
             common::with_threads(threads, || {
                 let mut x = vec![0.0; a.rows()];
@@ -227,7 +231,7 @@ fn warm_start_from_exact_solution() {
     let a = mps_matrix(30, 30, 8);
     let b = random_vector(a.rows(), 9);
     let exact = dense_solve(&a, &b);
-    for pre in BOTH {
+    for pre in ALL {
         let (x, out) = solve(&a, &b, &exact, pre, 1e-8, 1000);
         assert!(out.converged);
         assert!(out.iterations <= 1, "{out:?}");
@@ -239,7 +243,7 @@ fn warm_start_from_exact_solution() {
 fn too_few_iterations_is_reported() {
     let a = mps_matrix(60, 40, 10);
     let b = random_vector(a.rows(), 11);
-    for pre in BOTH {
+    for pre in ALL {
         let (x, out) = solve(&a, &b, &vec![0.0; a.rows()], pre, 1e-10, 2);
         assert!(!out.converged);
         assert_eq!(out.iterations, 2);
@@ -256,7 +260,7 @@ fn too_few_iterations_is_reported() {
 #[test]
 fn zero_right_hand_side_gives_zero() {
     let a = mps_matrix(10, 10, 12);
-    for pre in BOTH {
+    for pre in ALL {
         let (x, out) = solve(&a, &vec![0.0; 100], &vec![1.0; 100], pre, 1e-8, 100);
         assert_eq!(
             out,
@@ -355,7 +359,7 @@ fn workspace_reuse_across_sizes() {
         let a = mps_matrix(nx, ny, seed);
         let b = random_vector(a.rows(), seed);
         let exact = dense_solve(&a, &b);
-        for pre in BOTH {
+        for pre in ALL {
             let mut x = vec![0.0; a.rows()];
             let out = pcg.solve(&a, &b, &mut x, pre, 1e-12, 10_000);
             assert!(out.converged);
@@ -382,11 +386,11 @@ fn steady_state_solves_do_not_allocate() {
     let mut pcg = Pcg::new();
     let mut x = vec![0.0; a.rows()];
     // Warm-up (from zero, so that the IC(0) factor is built too).
-    for pre in BOTH {
+    for pre in ALL {
         x.fill(0.0);
         pcg.solve(&a, &b, &mut x, pre, 1e-10, 10_000);
     }
-    for pre in BOTH {
+    for pre in ALL {
         let count = counting::allocations(|| {
             x.fill(0.0);
             let out = pcg.solve(&a, &b, &mut x, pre, 1e-10, 10_000);
@@ -395,4 +399,46 @@ fn steady_state_solves_do_not_allocate() {
         assert_eq!(count, 0, "{pre:?} allocated {count} times");
     }
     drop(pool);
+}
+
+#[test]
+fn parallel_incomplete_cholesky_matches_ic0() {
+    // 12,000 unknowns: two parts and a separator (scrambled order, so a wide
+    // one), each solved to the tolerance in about IC(0)'s iteration count.
+    let a = mps_matrix(120, 100, 11);
+    let b = random_vector(a.rows(), 12);
+    let x0 = vec![0.0; a.rows()];
+    let (x_ic, ic) = solve(
+        &a,
+        &b,
+        &x0,
+        Preconditioner::IncompleteCholesky,
+        1e-10,
+        10_000,
+    );
+    let (x_par, par) = solve(
+        &a,
+        &b,
+        &x0,
+        Preconditioner::ParallelIncompleteCholesky,
+        1e-10,
+        10_000,
+    );
+    println!("IC(0) {ic:?}, parallel IC(0) {par:?}");
+    assert!(ic.converged && par.converged);
+    assert!(par.residual <= 1e-10);
+    assert!(
+        par.iterations <= ic.iterations + ic.iterations / 5,
+        "parallel IC(0) {} iterations, IC(0) {}",
+        par.iterations,
+        ic.iterations
+    );
+    let diff = x_ic
+        .iter()
+        .zip(&x_par)
+        .map(|(p, q)| (p - q).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let norm = x_ic.iter().map(|p| p * p).sum::<f64>().sqrt();
+    assert!(diff <= 1e-8 * norm, "solutions differ by {:e}", diff / norm);
 }

@@ -127,6 +127,7 @@ fn settings(w: &mut Writer, s: &SolverSettings) {
     w.u8(match preconditioner {
         Preconditioner::Jacobi => 0,
         Preconditioner::IncompleteCholesky => 1,
+        Preconditioner::ParallelIncompleteCholesky => 2,
     });
     for v in [courant, dt_max, dt_min] {
         w.f64(v);
@@ -453,6 +454,7 @@ fn read_settings(r: &mut Reader) -> Result<SolverSettings> {
         preconditioner: match r.u8("solver.preconditioner")? {
             0 => Preconditioner::Jacobi,
             1 => Preconditioner::IncompleteCholesky,
+            2 => Preconditioner::ParallelIncompleteCholesky,
             c => return Err(format!("solver.preconditioner: unknown code {c}")),
         },
         courant: f(r, "courant")?,

@@ -90,6 +90,11 @@ pub enum Preconditioner {
     Jacobi,
     /// Incomplete Cholesky IC(0): fewer iterations, sequential triangular solves.
     IncompleteCholesky,
+    /// IC(0) after a reordering that lets it run in parallel: the rows are
+    /// cut into parts of consecutive rows, the rows coupled to a later part
+    /// (the separator) are ordered last, and the rest of each part is a
+    /// block factored and solved independently of the others.
+    ParallelIncompleteCholesky,
 }
 
 /// The right-hand side of the pressure Poisson equation.

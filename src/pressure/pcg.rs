@@ -20,8 +20,9 @@
 //!   blocks in the factorisation and the forward solve, before them in the
 //!   backward solve). Nothing is dropped beyond IC(0)'s own fill, so the
 //!   iteration count is that of IC(0) in a slightly different order. The
-//!   pressure assembly numbers its rows in cell order, which makes the
-//!   separator a thin strip.
+//!   separator is small when consecutive rows are nearby particles (the
+//!   lattice order of a scene, which the flow keeps roughly): 7 % of the
+//!   rows of a 2 mm dam break.
 //!
 //! # Determinism
 //! For a given input the result is bit-identical whatever the number of rayon
@@ -56,9 +57,9 @@ const PIVOT_FLOOR: f64 = 1e-12;
 
 /// Parts of the parallel IC(0) preconditioner for `n` unknowns. A function
 /// of `n` alone, so the preconditioner (and every result) is the same
-/// whatever the thread count. Two parts keep the separator one strip (2–3 %
-/// of the rows of a 2 mm dam break, rows in cell order) and feed two
-/// threads; four parts cost three strips and ~3 % more iterations.
+/// whatever the thread count. Two parts feed two threads with one
+/// separator; four parts, measured on a 2 mm dam break, cost about three
+/// times the separator rows and 3 % more iterations.
 pub fn ic_parts(n: usize) -> usize {
     if n >= 2 * MIN_PART_ROWS { 2 } else { 1 }
 }

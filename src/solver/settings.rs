@@ -65,7 +65,7 @@ impl Default for SolverSettings {
             surface_count_beta: 0.0,
             cg_tolerance: 1e-8,
             cg_max_iterations: 2000,
-            preconditioner: Preconditioner::IncompleteCholesky,
+            preconditioner: Preconditioner::ParallelIncompleteCholesky,
             courant: 0.2,
             dt_max: 5e-4,
             dt_min: 1e-8,

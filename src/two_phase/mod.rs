@@ -401,18 +401,60 @@ impl GasBodies {
 /// **[choice]** The seed's eq. 12 takes `n0c − n0 ∝ ρ − ρ0`; on a real
 /// lattice `n` grows faster than `ρ` (by `(n0 + N0)/(2 n0)` ≈ 1.42 at
 /// `re = 2.1 l0`), so a linear map would misstate the gas law by that factor.
-#[derive(Clone, Copy, Debug)]
+///
+/// Three sums per gas particle and step made this a tenth of a two-phase
+/// step, mostly square roots, so the lattice distances are computed once.
+#[derive(Clone, Debug)]
 struct CompressedLattice {
     re_l0: f64,
+    /// Distances of the lattice points (in l0) within [`Self::reach`] of the
+    /// origin, in the loop order of [`LatticeSums::square_lattice`].
+    distances: Vec<f64>,
+    /// Largest radius (in l0) the stored distances serve.
+    reach: f64,
 }
 
 impl CompressedLattice {
     fn new(re_l0: f64) -> Self {
-        CompressedLattice { re_l0 }
+        // Compressions to four times the density are served from the table.
+        let reach = 2.0 * re_l0;
+        let points = (reach.ceil() as i64 + 1).max(1);
+        let mut distances = Vec::new();
+        for i in -points..=points {
+            for j in -points..=points {
+                if i == 0 && j == 0 {
+                    continue;
+                }
+                // As in `square_lattice` with l0 = 1, so every sum has the
+                // same terms in the same order.
+                let r = 1.0 * ((i * i + j * j) as f64).sqrt();
+                if r < reach {
+                    distances.push(r);
+                }
+            }
+        }
+        CompressedLattice {
+            re_l0,
+            distances,
+            reach,
+        }
     }
 
+    /// `LatticeSums::square_lattice(1.0, re_l0 √x).n0`, bit for bit: the
+    /// points left out of the table have weight 0 and are skipped there too.
     fn n_at(&self, density_ratio: f64) -> f64 {
-        LatticeSums::square_lattice(1.0, self.re_l0 * density_ratio.sqrt()).n0
+        let re = self.re_l0 * density_ratio.sqrt();
+        if re.is_nan() || re >= self.reach {
+            return LatticeSums::square_lattice(1.0, re).n0;
+        }
+        let mut n = 0.0;
+        for &r in &self.distances {
+            let w = weight(r, re);
+            if w > 0.0 {
+                n += w;
+            }
+        }
+        n
     }
 
     /// `(n0c(p), dn0c/dp)` at gauge pressure `p` \[Pa\], scaled so that
@@ -450,6 +492,15 @@ mod tests {
         let x: f64 = 1.1;
         let expected = (plain.n0 + plain.count0 as f64) * x.sqrt() - plain.count0 as f64;
         assert!((lattice.n_at(x) - expected).abs() < 1e-12);
+    }
+
+    #[test]
+    fn compressed_lattice_table_gives_the_lattice_sums_bit_for_bit() {
+        let lattice = CompressedLattice::new(2.1);
+        for x in [0.3, 0.9, 1.0, 1.0001, 1.37, 2.5, 3.99, 4.0, 7.5] {
+            let direct = LatticeSums::square_lattice(1.0, 2.1 * f64::sqrt(x)).n0;
+            assert_eq!(lattice.n_at(x).to_bits(), direct.to_bits(), "x = {x}");
+        }
     }
 
     #[test]

@@ -1,0 +1,198 @@
+//! Speed of the full time step against particle count, phase count and
+//! threads (issue 6, "speed against error").
+//!
+//! Scenes: a dam break (a water column a wide and 2a high, a = 0.146 m, at
+//! the left end of a tank 4a long), single-phase, and the same with air
+//! filling the rest of the tank up to 0.4 m, as in `cases/dam_break_air.toml`.
+//! For each scene the spacing is chosen so that the particle count (all
+//! kinds: fluid, wall and dummy) is about 10^4, 3·10^4 and 10^5; single- and
+//! two-phase are compared at equal particle count, not equal spacing. Each
+//! solver first runs [`WARM_UP`] steps, so the flow, not the initial lattice,
+//! is measured. One iteration is one `Solver::step`; the throughput is in
+//! particle-steps per second. Everything runs on two threads; at 3·10^4 the
+//! step is also timed on one thread (a local rayon pool each).
+//!
+//! After each case the wall time of the measured steps is printed by pass
+//! (ms per step) with the mean CG iterations of both stages.
+//!
+//! Run: `cargo bench --bench step` (a few minutes on two cores); one case:
+//! `cargo bench --bench step -- two_phase/3e4`.
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use mps::scene::Scene;
+use mps::solver::{Solver, StageTimes};
+use std::path::Path;
+use std::time::Duration;
+
+/// Steps run before measuring.
+const WARM_UP: usize = 20;
+
+#[derive(Clone, Copy, PartialEq)]
+enum Phases {
+    Single,
+    Two,
+}
+
+impl Phases {
+    fn label(self) -> &'static str {
+        match self {
+            Phases::Single => "single_phase",
+            Phases::Two => "two_phase",
+        }
+    }
+}
+
+fn scene_text(phases: Phases, spacing: f64) -> String {
+    let air = match phases {
+        Phases::Single => "",
+        Phases::Two => {
+            r#"
+[[fluid]]
+phase = "gas"
+shape = "rectangle"
+min = [0.0, 0.0]
+max = [0.584, 0.4]
+
+[[fluid]]
+shape = "rectangle"
+min = [0.0, 0.0]
+max = [0.146, 0.292]
+"#
+        }
+    };
+    format!(
+        r#"
+name = "step bench"
+
+[domain]
+min = [-0.02, -0.02]
+max = [0.604, 0.6]
+
+[particles]
+spacing = {spacing}
+
+[[fluid]]
+shape = "rectangle"
+min = [0.0, 0.0]
+max = [0.146, 0.292]
+{air}
+[[wall]]
+type = "tank"
+min = [0.0, 0.0]
+max = [0.584, 0.5]
+
+[output]
+end_time = 1.0
+"#
+    )
+}
+
+fn scene(phases: Phases, spacing: f64) -> Scene {
+    Scene::parse(&scene_text(phases, spacing), Path::new("benches/step.rs")).expect("bench scene")
+}
+
+fn particle_count(phases: Phases, spacing: f64) -> usize {
+    scene(phases, spacing)
+        .build_particles()
+        .expect("bench particles")
+        .len()
+}
+
+/// A spacing giving about `target` particles: the count goes as `l0⁻²` in
+/// the bulk, so a few secant-like corrections on that law converge.
+fn spacing_for(phases: Phases, target: usize) -> f64 {
+    let mut spacing = 0.004;
+    for _ in 0..4 {
+        let n = particle_count(phases, spacing);
+        spacing *= (n as f64 / target as f64).sqrt();
+    }
+    // Round to 0.01 mm so the scene text stays readable.
+    (spacing * 1e5).round() / 1e5
+}
+
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool")
+}
+
+fn report(id: &str, solver: &Solver, gas_iterations: u64) {
+    let t = solver.times;
+    let steps = t.steps.max(1) as f64;
+    let ms = |d: Duration| d.as_secs_f64() * 1e3 / steps;
+    println!(
+        "{id}: {} particles, {} steps: ms/step {:.1} = neighbours {:.1}, explicit {:.1}, density {:.1}, assembly {:.1}, solve {:.1}, gas stage {:.1}, correction {:.1}; CG iterations liquid {:.1}, gas {:.1}",
+        solver.particles.len(),
+        t.steps,
+        ms(t.total()),
+        ms(t.neighbours),
+        ms(t.explicit),
+        ms(t.density),
+        ms(t.assembly),
+        ms(t.solve),
+        ms(t.gas_stage),
+        ms(t.correction),
+        t.cg_iterations as f64 / steps,
+        gas_iterations as f64 / steps,
+    );
+}
+
+fn step(c: &mut Criterion) {
+    let mut group = c.benchmark_group("step");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3));
+    let two = pool(2);
+    let one = pool(1);
+    // Criterion's own filter (the first free argument) would skip a case
+    // only after its solver was built and warmed up: skip it before.
+    let filter = std::env::args().skip(1).find(|a| !a.starts_with('-'));
+    let wanted = |case: &str| {
+        filter
+            .as_deref()
+            .is_none_or(|f| case.contains(f) || f.contains(case))
+    };
+    for phases in [Phases::Single, Phases::Two] {
+        for (label, target) in [("1e4", 10_000), ("3e4", 30_000), ("1e5", 100_000)] {
+            if !wanted(&format!("{}/{label}", phases.label())) {
+                continue;
+            }
+            let spacing = spacing_for(phases, target);
+            let mut solver = Solver::from_scene(&scene(phases, spacing)).expect("bench solver");
+            two.install(|| {
+                for _ in 0..WARM_UP {
+                    solver.step().expect("warm-up step");
+                }
+            });
+            println!(
+                "{}/{label}: l0 = {:.2} mm, {} particles",
+                phases.label(),
+                spacing * 1e3,
+                solver.particles.len()
+            );
+            group.throughput(Throughput::Elements(solver.particles.len() as u64));
+            let mut pools = vec![("threads2", &two)];
+            if target == 30_000 {
+                pools.push(("threads1", &one));
+            }
+            for (threads, pool) in pools {
+                let id = format!("{}/{label}/{threads}", phases.label());
+                solver.times = StageTimes::default();
+                let mut gas_iterations = 0;
+                group.bench_function(&id, |b| {
+                    b.iter(|| {
+                        let report = pool.install(|| solver.step()).expect("bench step");
+                        gas_iterations += report.gas_cg_iterations.unwrap_or(0) as u64;
+                    })
+                });
+                report(&id, &solver, gas_iterations);
+            }
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, step);
+criterion_main!(benches);

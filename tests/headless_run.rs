@@ -160,3 +160,59 @@ fn existing_output_is_not_overwritten_without_force() {
     assert_eq!(second.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&second.stderr).contains("--force"));
 }
+
+#[test]
+fn a_velocity_profile_is_written_once_at_each_requested_time() {
+    // The still-water case with a profile through the middle of the tank at
+    // three times; the water is at rest, so every bin is near zero velocity
+    // and the bins span the depth.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("cases/still_water.toml").unwrap()
+        + "\n[[profile]]\nname = \"mid\"\nx = 0.15\ntimes = [0.0, 0.0101, 0.02]\n";
+    let scene = dir.path().join("profiled.toml");
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.path().join("out");
+    let result = mps(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--until",
+        "0.03",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let mut files: Vec<_> = std::fs::read_dir(out.join("profiles"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    files.sort();
+    assert_eq!(files, ["mid_000.csv", "mid_001.csv", "mid_002.csv"]);
+    let text = std::fs::read_to_string(out.join("profiles/mid_001.csv")).unwrap();
+    let mut lines = text.lines();
+    let comment = lines.next().unwrap();
+    assert!(comment.contains("requested t = 0.0101 s"), "{comment}");
+    // Sampled at the first step at or after the requested time.
+    let at: f64 = comment
+        .split("sampled at t = ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((0.0101..0.0101 + 0.0006).contains(&at), "{at}");
+    assert_eq!(lines.next(), Some("y_m,u_m_s,v_m_s,particles"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    // 0.15 m of water at l0 = 5 mm: one bin per particle row.
+    assert_eq!(rows.len(), 30);
+    for r in &rows {
+        assert!(r[1].abs() < 0.05 && r[2].abs() < 0.05, "{r:?}");
+        assert!(r[3] >= 1.0);
+    }
+    assert!(rows[0][0] < 0.01 && rows[29][0] > 0.14);
+}

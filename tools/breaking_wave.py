@@ -2,8 +2,8 @@
 """Analyse a run of cases/breaking_wave.toml: incident wave, breaking point,
 breaker height and depth, the kinematic breaking check, and snapshots.
 
-    mps run cases/breaking_wave.toml --vtk-ascii --vtk-every 0.01 --out out/bw
-    python3 tools/breaking_wave.py out/bw [--figure docs/figures/breaking_wave.png]
+    mps run cases/breaking_wave.toml --vtk-ascii --vtk-every 0.02 --out out/bw
+    python3 tools/breaking_wave.py out/bw [--figure docs/img/breaking_wave.png [T ...]]
 
 Reads `diagnostics.csv` (the gauges, the reacting-gas count) and the ASCII
 frames. Needs numpy (and matplotlib for --figure).
@@ -21,8 +21,9 @@ slope's toe at x = 0.2 m, slope 1/10):
 - breaker height H_b = crest elevation - the lowest surface within 0.3 m
   offshore of the crest; breaker depth h_b = still-water depth at x_b;
 - kinematic check: the largest horizontal velocity of the liquid within
-  2 l0 of the crest's top over the crest's speed (dx_crest/dt over the two
-  frames before), at the onset.
+  2 l0 of the crest's top over the crest's speed (the least-squares slope
+  of x_crest over five frames), at the onset, and its largest value on the
+  slope over the run (a wave breaks when it reaches about 1).
 """
 import csv
 import glob
@@ -33,7 +34,7 @@ import sys
 import numpy as np
 
 L0 = 0.002
-DEPTH = 0.08
+DEPTH = float(os.environ.get("DEPTH", "0.08"))
 TOE = 0.2
 SLOPE = 0.1
 
@@ -77,18 +78,19 @@ def surface(r, kind, xs):
     return out
 
 
-def overhang(r, kind, x_crest):
-    """x of the first column ahead of the crest with liquid above >= 3 l0 of
-    air, or None."""
+def overhang(r, kind, x_crest, y_crest):
+    """x of the first column ahead of the crest where liquid near the crest
+    level hangs over >= 3 l0 of air, or None. Only gaps whose upper edge
+    is within 1 cm of the crest count (not voids by the bed)."""
     liquid = r[kind == 0]
     for x in np.arange(x_crest, x_crest + 0.15, L0):
         col = np.sort(liquid[np.abs(liquid[:, 0] - x) < 0.5 * L0, 1])
         if len(col) < 4:
             continue
         gaps = np.diff(col)
-        k = np.argmax(gaps)
-        if gaps[k] >= 3 * L0 and len(col) - 1 - k >= 2:
-            return x
+        for k in np.nonzero(gaps >= 3 * L0)[0]:
+            if col[k + 1] > y_crest - 0.01 and len(col) - 1 - k >= 2:
+                return x
     return None
 
 
@@ -128,34 +130,49 @@ def main():
         eta_x = surface(r, kind, xs)
         k = int(np.nanargmax(eta_x))
         x_c, y_c = xs[k], eta_x[k]
-        track.append((time, x_c, y_c))
-        if onset is None and time > 0.5:
-            x_o = overhang(r, kind, x_c)
-            if x_o is not None:
-                liquid = (kind == 0) & (np.hypot(r[:, 0] - x_c, r[:, 1] - (y_c - 0.5 * L0)) < 2 * L0)
-                u_crest = u[liquid, 0].max()
-                back = np.where(xs >= x_c - 0.3)[0][0]
-                trough = np.nanmin(eta_x[back:k + 1])
-                onset = dict(time=time, x=x_c, crest=y_c, trough=trough, overhang=x_o,
-                             u_crest=u_crest, frame=path)
+        near = (kind == 0) & (np.hypot(r[:, 0] - x_c, r[:, 1] - (y_c - 0.5 * L0)) < 2 * L0)
+        u_crest = u[near, 0].max() if near.any() else np.nan
+        back = np.where(xs >= x_c - 0.3)[0][0]
+        trough = np.nanmin(eta_x[back:k + 1])
+        track.append((time, x_c, y_c, u_crest, trough))
+        if onset is None and time > 0.5 and overhang(r, kind, x_c, y_c) is not None:
+            onset = len(track) - 1
+    print("crest on the slope (x > 0.3 m): t, x_c, crest elevation, trough behind, "
+          "crest speed c, crest particle u, u/c")
+    best = None
+    for i in range(2, len(track) - 2):
+        t1, x1, y1, u1, tr1 = track[i]
+        # Crest speed: least-squares slope of x_c over five frames; a jump
+        # of the highest point to another feature (the run-up tip) is
+        # skipped.
+        window = np.array([(tr[0], tr[1]) for tr in track[i - 2:i + 3]])
+        c = np.polyfit(window[:, 0], window[:, 1], 1)[0]
+        if t1 < 1.0 or not 0.05 < c < 2.0 or np.ptp(np.diff(window[:, 1])) > 0.05:
+            continue
+        ratio = u1 / c
+        print(f"  {t1:.2f} s  x_c {x1:.3f} m  crest {y1:.4f} m  trough {tr1:.4f} m  "
+              f"c {c:.3f} m/s  u {u1:.3f} m/s  u/c {ratio:.2f}")
+        if best is None or ratio > best[0]:
+            best = (ratio, t1, x1, y1 - tr1, still_depth(x1))
+    if best:
+        print(f"largest u/c = {best[0]:.2f} at t = {best[1]:.2f} s, x = {best[2]:.3f} m "
+              f"(wave height {100 * best[3]:.2f} cm, still depth {100 * best[4]:.2f} cm)")
     if onset is None:
-        print("no overturning found")
+        print("no overturning: no frame has liquid hanging over air ahead of the crest")
     else:
-        i = [tr[0] for tr in track].index(onset["time"])
-        (t0, x0, _), (t1, x1, _) = track[i - 2], track[i]
-        c = (x1 - x0) / (t1 - t0)
-        hb = onset["crest"] - onset["trough"]
-        db = still_depth(onset["x"])
-        print(f"onset of breaking (front face overhangs) at t = {onset['time']:.3f} s, "
-              f"crest at x_b = {onset['x']:.3f} m, overhang at x = {onset['overhang']:.3f} m")
-        print(f"  breaker height H_b = {100 * hb:.2f} cm (crest {onset['crest']:.4f} m, "
-              f"trough {onset['trough']:.4f} m), breaker depth h_b = {100 * db:.2f} cm, "
-              f"H_b/h_b = {hb / db:.2f}")
-        print(f"  crest speed c = {c:.3f} m/s (over {t1 - t0:.3f} s), crest particle u = "
-              f"{onset['u_crest']:.3f} m/s, u/c = {onset['u_crest'] / c:.2f}")
+        t1, x1, y1, u1, tr1 = track[onset]
+        window = np.array([(tr[0], tr[1]) for tr in track[max(0, onset - 4):onset + 1]])
+        c = np.polyfit(window[:, 0], window[:, 1], 1)[0]
+        hb, db = y1 - tr1, still_depth(x1)
+        print(f"onset of breaking (front face overhangs) at t = {t1:.3f} s, x_b = {x1:.3f} m")
+        print(f"  H_b = {100 * hb:.2f} cm, h_b = {100 * db:.2f} cm, H_b/h_b = {hb / db:.2f}")
+        print(f"  c = {c:.3f} m/s, crest particle u = {u1:.3f} m/s, u/c = {u1 / c:.2f}")
     peak = int(np.argmax(reacting))
-    print(f"reacting gas: first at t = {t[np.argmax(reacting > 0)]:.3f} s, peak {reacting[peak]:.0f} "
-          f"at t = {t[peak]:.3f} s, {reacting[-1]:.0f} at t = {t[-1]:.3f} s")
+    if reacting.max() > 0:
+        print(f"reacting gas: first at t = {t[np.argmax(reacting > 0)]:.3f} s, peak "
+              f"{reacting[peak]:.0f} at t = {t[peak]:.3f} s, {reacting[-1]:.0f} at t = {t[-1]:.3f} s")
+    else:
+        print("reacting gas: none in the whole run")
 
     if figure:
         import matplotlib

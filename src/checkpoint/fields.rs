@@ -162,7 +162,6 @@ fn gas_settings(w: &mut Writer, g: &GasSettings) {
         atmospheric_pressure,
         surface_beta,
         voids_are_free_surface,
-        weightless,
     } = *g;
     w.f64(density);
     w.f64(viscosity);
@@ -175,7 +174,6 @@ fn gas_settings(w: &mut Writer, g: &GasSettings) {
     w.f64(atmospheric_pressure);
     w.f64(surface_beta);
     w.bool(voids_are_free_surface);
-    w.bool(weightless);
 }
 
 fn read_gas_settings(r: &mut Reader) -> Result<GasSettings> {
@@ -192,7 +190,6 @@ fn read_gas_settings(r: &mut Reader) -> Result<GasSettings> {
         atmospheric_pressure: r.f64("gas.atmospheric_pressure")?,
         surface_beta: r.f64("gas.surface_beta")?,
         voids_are_free_surface: r.bool("gas.voids_are_free_surface")?,
-        weightless: r.bool("gas.weightless")?,
     };
     g.validate()
         .map_err(|(field, why)| format!("gas.{field}: {why}"))?;

@@ -3,7 +3,7 @@
 //! `r* = r + Δt u*`. Wall and dummy particles enter the viscous sum with
 //! their prescribed velocity (zero unless the wall moves), which makes the
 //! walls no-slip. Each fluid particle uses the kinematic viscosity of its
-//! own phase; `[gas] weightless` drops the gas's gravity.
+//! own phase.
 
 use super::Solver;
 use super::settings::ReactingMotion;
@@ -34,10 +34,6 @@ pub(super) fn apply(s: &mut Solver, dt: f64) {
         }
         _ => None,
     };
-    let gas_weight = match &s.gas {
-        Some(g) if g.settings.weightless => 0.0,
-        _ => 1.0,
-    };
 
     s.scratch
         .par_iter_mut()
@@ -64,8 +60,7 @@ pub(super) fn apply(s: &mut Solver, dt: f64) {
                 }
             }
             let weight = match light {
-                Some((reacting, ratio)) if reacting[i] => gravity * (ratio * gas_weight),
-                _ if p.kind[i] == Kind::Gas => gravity * gas_weight,
+                Some((reacting, ratio)) if reacting[i] => gravity * ratio,
                 _ => gravity,
             };
             *acceleration = viscous * (nu * laplacian) + weight;

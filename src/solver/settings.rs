@@ -327,18 +327,6 @@ pub struct GasSettings {
     /// takes only empty space reached from the domain's edge as atmosphere;
     /// the gas then refills voids, but violently (see the README).
     pub voids_are_free_surface: bool,
-    /// Whether gravity is left out of the gas's momentum. The modelled gas
-    /// is a part of the atmosphere, whose own weight is balanced by the
-    /// hydrostatic pressure of the air around it; but the gas stage holds
-    /// the gas's free surface at one (atmospheric) pressure, so a band of
-    /// modelled air with open sides carries its weight unbalanced and slumps
-    /// like a dam break of air (at about `√(g H)`). `true` drops the weight
-    /// together with the ambient hydrostatic pressure that would balance it:
-    /// right for a layer of air with open edges. `false` (the default)
-    /// keeps it, which is right for air sealed in or filling a closed tank.
-    /// The gas's weight is ρ_g/ρ_l ≈ 0.1 % of the liquid's, so either way
-    /// the liquid feels no difference through it.
-    pub weightless: bool,
 }
 
 impl Default for GasSettings {
@@ -351,7 +339,6 @@ impl Default for GasSettings {
             atmospheric_pressure: 101_325.0,
             surface_beta: 0.8,
             voids_are_free_surface: true,
-            weightless: false,
         }
     }
 }

@@ -40,6 +40,11 @@ vtk_interval = 0.02
 [[probe]]
 name = "front"
 type = "surge_front"
+
+[[profile]]
+name = "column"
+x = 0.05
+times = [0.05, 0.15, 0.3]
 "#;
 
 /// Writes [`TINY_DAM_BREAK`] into `dir` and returns its path.
@@ -112,6 +117,30 @@ pub fn assert_same_output(expected: &Path, actual: &Path) -> usize {
             "frame {name} differs"
         );
     }
+    // Velocity profiles: the same files, byte for byte (a resumed run
+    // neither loses one nor writes one twice with other content).
+    let profiles = |dir: &Path| -> Vec<(String, Vec<u8>)> {
+        let mut out: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir.join("profiles"))
+            .map(|d| {
+                d.map(|e| {
+                    let e = e.unwrap();
+                    (
+                        e.file_name().into_string().unwrap(),
+                        std::fs::read(e.path()).unwrap(),
+                    )
+                })
+                .collect()
+            })
+            .unwrap_or_default();
+        out.sort();
+        out
+    };
+    let expected_profiles = profiles(expected);
+    assert!(!expected_profiles.is_empty(), "the runs write profiles");
+    assert!(
+        expected_profiles == profiles(actual),
+        "profile files differ"
+    );
     let last = names.last().expect("the runs write frames");
     let (va, vb) = (
         read_vtu(&expected.join("frames").join(last)).unwrap(),

@@ -88,15 +88,18 @@ impl Particles {
 
     /// Mean position of the particles of one kind \[m\]; NaN if there are none.
     pub fn centroid(&self, kind: Kind) -> Vec2 {
+        self.centroid_of(|i| self.kind[i] == kind)
+    }
+
+    /// Mean position of the particles `i` with `select(i)` \[m\]; NaN if
+    /// there are none.
+    pub fn centroid_of(&self, select: impl Fn(usize) -> bool) -> Vec2 {
         let (mut sum, mut n) = (Vec2::zeros(), 0usize);
-        for (r, _) in self
-            .position
-            .iter()
-            .zip(&self.kind)
-            .filter(|(_, k)| **k == kind)
-        {
-            sum += r;
-            n += 1;
+        for (i, r) in self.position.iter().enumerate() {
+            if select(i) {
+                sum += r;
+                n += 1;
+            }
         }
         if n == 0 {
             Vec2::repeat(f64::NAN)

@@ -7,40 +7,13 @@ use mps::scene::Scene;
 use mps::solver::Solver;
 use std::path::Path;
 
-/// A flume 0.3 m long with 0.06 m of water (l0 = 5 mm) and a paddle at x = 0
-/// driven by `motion` (the body of a `[wall.motion]` table); the scene is
-/// read as if it were a file in `dir`.
+mod common;
+
+/// The shared paddle flume at l0 = 5 mm (common::paddle_flume), its step
+/// set by the Courant condition rather than the default cap of 0.5 ms; the
+/// scene is read as if it were a file in `dir`.
 fn flume_in(dir: &Path, motion: &str) -> Scene {
-    let text = format!(
-        r#"
-[domain]
-min = [-0.08, -0.03]
-max = [0.33, 0.15]
-
-[particles]
-spacing = 0.005
-
-[solver]
-# The Courant condition sets the step, not the default cap of 0.5 ms.
-dt_max = 0.002
-
-[[fluid]]
-shape = "rectangle"
-min = [0.0, 0.0]
-max = [0.3, 0.06]
-
-[[wall]]
-type = "polyline"
-points = [[0.0, 0.12], [0.0, 0.0]]
-
-[wall.motion]
-{motion}
-
-[[wall]]
-type = "polyline"
-points = [[-0.06, 0.0], [0.3, 0.0], [0.3, 0.12]]
-"#
-    );
+    let text = common::paddle_flume(0.005, Some(0.002), motion);
     Scene::parse(&text, &dir.join("flume.toml")).expect("the flume scene loads")
 }
 

@@ -293,36 +293,12 @@ fn a_moving_paddle_checkpoint_steps_exactly_like_the_saved_solver() {
     // The paddle's law comes back from the stored scene text and its place
     // from the stored particles; a loaded solver that lost either would put
     // the paddle elsewhere.
-    let text = r#"name = "paddle"
-
-[domain]
-min = [-0.08, -0.05]
-max = [0.35, 0.15]
-
-[particles]
-spacing = 0.01
-
-[[fluid]]
-shape = "rectangle"
-min = [0.0, 0.0]
-max = [0.3, 0.06]
-
-[[wall]]
-type = "polyline"
-points = [[0.0, 0.12], [0.0, 0.0]]
-
-[wall.motion]
-type = "piston"
-wave_height = 0.01
-period = 0.5
-depth = 0.06
-ramp_periods = 0.2
-
-[[wall]]
-type = "polyline"
-points = [[-0.06, 0.0], [0.3, 0.0], [0.3, 0.12]]
-"#;
-    let scene = Scene::parse(text, Path::new("paddle.toml")).unwrap();
+    let text = common::paddle_flume(
+        0.01,
+        None,
+        "type = \"piston\"\nwave_height = 0.01\nperiod = 0.5\ndepth = 0.06\nramp_periods = 0.2",
+    );
+    let scene = Scene::parse(&text, Path::new("paddle.toml")).unwrap();
     checkpoint_steps_exactly(&scene, 40, |original, copy| {
         assert!(!copy.moving_walls.is_empty());
         assert_eq!(original.moving_walls, copy.moving_walls);

@@ -108,6 +108,12 @@ struct WallPlaces {
     motion: Span,
 }
 
+/// Whether a probe or profile name can name a CSV column or a file:
+/// non-empty, ASCII letters, digits and `_` only.
+fn is_identifier(name: &str) -> bool {
+    !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
 /// A coordinate for messages: at most 6 decimals, no trailing zeros.
 fn num(x: f64) -> String {
     let s = format!("{x:.6}");
@@ -767,12 +773,7 @@ fn read_probe(
     t.check_keys(&allowed, &format!("a {kind} [[probe]]"), misplaced)?;
 
     let name = t.req_string("name", "the CSV column name")?;
-    if name.value.is_empty()
-        || !name
-            .value
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_')
-    {
+    if !is_identifier(name.value) {
         return Err(t.src().error(
             &name.span,
             t.field("name"),

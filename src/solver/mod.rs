@@ -465,24 +465,9 @@ impl Solver {
 
     /// Mean position of the reacting gas \[m\] (entrained air); NaN if none.
     pub fn reacting_centroid(&self) -> Vec2 {
-        let Some(gas) = &self.gas else {
-            return Vec2::repeat(f64::NAN);
-        };
-        let (mut sum, mut n) = (Vec2::zeros(), 0usize);
-        for (r, _) in self
-            .particles
-            .position
-            .iter()
-            .zip(&gas.reacting)
-            .filter(|(_, m)| **m)
-        {
-            sum += r;
-            n += 1;
-        }
-        if n == 0 {
-            Vec2::repeat(f64::NAN)
-        } else {
-            sum / n as f64
+        match &self.gas {
+            Some(gas) => self.particles.centroid_of(|i| gas.reacting[i]),
+            None => Vec2::repeat(f64::NAN),
         }
     }
 

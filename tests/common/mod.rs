@@ -3,10 +3,46 @@
 //! `counting`: a global allocator that counts allocations made by the
 //! current thread while enabled, for the no-allocation-per-step tests.
 //! `resume`: a small scene and output comparisons for the checkpoint tests.
+//! `paddle_flume`: a small flume with a moving paddle.
 
 #![allow(dead_code)]
 
 pub mod resume;
+
+/// Scene text of a flume 0.3 m long with 0.06 m of water at spacing `l0`
+/// \[m\], a paddle at x = 0 driven by `motion` (the body of a
+/// `[wall.motion]` table) sliding over the bed, and `dt_max` \[s\] if given.
+pub fn paddle_flume(l0: f64, dt_max: Option<f64>, motion: &str) -> String {
+    let solver = dt_max.map_or(String::new(), |dt| format!("[solver]\ndt_max = {dt}\n"));
+    format!(
+        r#"name = "paddle"
+
+[domain]
+min = [-0.08, -0.05]
+max = [0.35, 0.15]
+
+[particles]
+spacing = {l0}
+
+{solver}
+[[fluid]]
+shape = "rectangle"
+min = [0.0, 0.0]
+max = [0.3, 0.06]
+
+[[wall]]
+type = "polyline"
+points = [[0.0, 0.12], [0.0, 0.0]]
+
+[wall.motion]
+{motion}
+
+[[wall]]
+type = "polyline"
+points = [[-0.06, 0.0], [0.3, 0.0], [0.3, 0.12]]
+"#
+    )
+}
 
 pub mod counting {
     use std::alloc::{GlobalAlloc, Layout, System};

@@ -18,12 +18,7 @@ pub(super) fn read_profile(
         |_| None,
     )?;
     let name = t.req_string("name", "the profile's name (it names its files)")?;
-    if name.value.is_empty()
-        || !name
-            .value
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_')
-    {
+    if !super::is_identifier(name.value) {
         return Err(src.error(
             &name.span,
             t.field("name"),

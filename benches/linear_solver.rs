@@ -1,4 +1,5 @@
-//! Speed of the pressure solve: PCG with Jacobi and IC(0) on a 20,000-unknown
+//! Speed of the pressure solve: PCG with Jacobi, IC(0) (plain and
+//! reordered for two threads) and smoothed-aggregation multigrid on a 20,000-unknown
 //! MPS-like pressure matrix (jittered 200 × 100 lattice in lattice order,
 //! `re = 4 l0`, about 50 nonzeros per row), with 1 and 2 rayon threads; also
 //! the neighbour search that builds the pattern.
@@ -81,6 +82,8 @@ fn linear_solver(c: &mut Criterion) {
         for (name, pre) in [
             ("jacobi", Preconditioner::Jacobi),
             ("ic0", Preconditioner::IncompleteCholesky),
+            ("parallel_ic0", Preconditioner::ParallelIncompleteCholesky),
+            ("multigrid", Preconditioner::Multigrid),
         ] {
             let mut pcg = Pcg::new();
             let mut x = vec![0.0; n];

@@ -12,14 +12,20 @@
 //! particle-steps per second. Everything runs on two threads; at 3·10^4 the
 //! step is also timed on one thread (a local rayon pool each).
 //!
+//! Every case runs with two preconditioners of the pressure solves: the
+//! default, IC(0) reordered for two threads (`ic0`), and smoothed-aggregation
+//! multigrid (`multigrid`).
+//!
 //! After each case the wall time of the measured steps is printed by pass
 //! (ms per step) with the mean CG iterations of both stages.
 //!
-//! Run: `cargo bench --bench step` (a few minutes on two cores); one case:
-//! `cargo bench --bench step -- two_phase/3e4`.
+//! Run: `cargo bench --bench step` (about ten minutes on two cores); one
+//! preconditioner: `cargo bench --bench step -- multigrid`; one case:
+//! `cargo bench --bench step -- multigrid/two_phase/3e4`.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use mps::scene::Scene;
+use mps::solver::settings::Preconditioner;
 use mps::solver::{Solver, StageTimes};
 use std::path::Path;
 use std::time::Duration;
@@ -154,40 +160,47 @@ fn step(c: &mut Criterion) {
             .as_deref()
             .is_none_or(|f| case.contains(f) || f.contains(case))
     };
-    for phases in [Phases::Single, Phases::Two] {
-        for (label, target) in [("1e4", 10_000), ("3e4", 30_000), ("1e5", 100_000)] {
-            if !wanted(&format!("{}/{label}", phases.label())) {
-                continue;
-            }
-            let spacing = spacing_for(phases, target);
-            let mut solver = Solver::from_scene(&scene(phases, spacing)).expect("bench solver");
-            two.install(|| {
-                for _ in 0..WARM_UP {
-                    solver.step().expect("warm-up step");
+    let preconditioners = [
+        ("ic0", Preconditioner::ParallelIncompleteCholesky),
+        ("multigrid", Preconditioner::Multigrid),
+    ];
+    for (name, preconditioner) in preconditioners {
+        for phases in [Phases::Single, Phases::Two] {
+            for (label, target) in [("1e4", 10_000), ("3e4", 30_000), ("1e5", 100_000)] {
+                let case = format!("{name}/{}/{label}", phases.label());
+                if !wanted(&case) {
+                    continue;
                 }
-            });
-            println!(
-                "{}/{label}: l0 = {:.2} mm, {} particles",
-                phases.label(),
-                spacing * 1e3,
-                solver.particles.len()
-            );
-            group.throughput(Throughput::Elements(solver.particles.len() as u64));
-            let mut pools = vec![("threads2", &two)];
-            if target == 30_000 {
-                pools.push(("threads1", &one));
-            }
-            for (threads, pool) in pools {
-                let id = format!("{}/{label}/{threads}", phases.label());
-                solver.times = StageTimes::default();
-                let mut gas_iterations = 0;
-                group.bench_function(&id, |b| {
-                    b.iter(|| {
-                        let report = pool.install(|| solver.step()).expect("bench step");
-                        gas_iterations += report.gas_cg_iterations.unwrap_or(0) as u64;
-                    })
+                let spacing = spacing_for(phases, target);
+                let mut solver = Solver::from_scene(&scene(phases, spacing)).expect("bench solver");
+                solver.settings.preconditioner = preconditioner;
+                two.install(|| {
+                    for _ in 0..WARM_UP {
+                        solver.step().expect("warm-up step");
+                    }
                 });
-                report(&id, &solver, gas_iterations);
+                println!(
+                    "{case}: l0 = {:.2} mm, {} particles",
+                    spacing * 1e3,
+                    solver.particles.len()
+                );
+                group.throughput(Throughput::Elements(solver.particles.len() as u64));
+                let mut pools = vec![("threads2", &two)];
+                if target == 30_000 {
+                    pools.push(("threads1", &one));
+                }
+                for (threads, pool) in pools {
+                    let id = format!("{case}/{threads}");
+                    solver.times = StageTimes::default();
+                    let mut gas_iterations = 0;
+                    group.bench_function(&id, |b| {
+                        b.iter(|| {
+                            let report = pool.install(|| solver.step()).expect("bench step");
+                            gas_iterations += report.gas_cg_iterations.unwrap_or(0) as u64;
+                        })
+                    });
+                    report(&id, &solver, gas_iterations);
+                }
             }
         }
     }

@@ -8,10 +8,11 @@ use mps::pressure::sparse::CsrMatrix;
 use mps::solver::settings::Preconditioner;
 use nalgebra::{DMatrix, DVector};
 
-const ALL: [Preconditioner; 3] = [
+const ALL: [Preconditioner; 4] = [
     Preconditioner::Jacobi,
     Preconditioner::IncompleteCholesky,
     Preconditioner::ParallelIncompleteCholesky,
+    Preconditioner::Multigrid,
 ];
 
 /// Small deterministic generator (xorshift64*), uniform in [0, 1).
@@ -441,4 +442,42 @@ fn parallel_incomplete_cholesky_matches_ic0() {
         .sqrt();
     let norm = x_ic.iter().map(|p| p * p).sum::<f64>().sqrt();
     assert!(diff <= 1e-8 * norm, "solutions differ by {:e}", diff / norm);
+}
+
+/// IC(0)'s count grows as the resolution (√N: four times for sixteen times
+/// the unknowns); a V-cycle's grows with the number of levels, about as
+/// log N.
+#[test]
+fn multigrid_iterations_grow_far_slower_than_incomplete_cholesky() {
+    let mut counts = Vec::new();
+    for (nx, ny, seed) in [(40, 30, 6), (160, 120, 7)] {
+        let a = mps_matrix(nx, ny, seed);
+        let b = random_vector(a.rows(), seed);
+        let x0 = vec![0.0; a.rows()];
+        let (_, ic) = solve(
+            &a,
+            &b,
+            &x0,
+            Preconditioner::IncompleteCholesky,
+            1e-8,
+            10_000,
+        );
+        let (x, mg) = solve(&a, &b, &x0, Preconditioner::Multigrid, 1e-8, 10_000);
+        println!(
+            "n = {}: IC(0) {} iterations, multigrid {} iterations",
+            a.rows(),
+            ic.iterations,
+            mg.iterations
+        );
+        assert!(ic.converged && mg.converged);
+        let mut ax = vec![0.0; a.rows()];
+        a.mul_vec(&x, &mut ax);
+        let r: f64 = ax.iter().zip(&b).map(|(l, r)| (l - r) * (l - r)).sum();
+        let bb: f64 = b.iter().map(|v| v * v).sum();
+        assert!((r / bb).sqrt() <= 1e-8);
+        counts.push((ic.iterations as f64, mg.iterations as f64));
+    }
+    let (small, large) = (counts[0], counts[1]);
+    assert!(large.1 < large.0 / 4.0, "{counts:?}");
+    assert!(large.1 / small.1 < 0.5 * large.0 / small.0, "{counts:?}");
 }

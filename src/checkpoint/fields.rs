@@ -128,6 +128,7 @@ fn settings(w: &mut Writer, s: &SolverSettings) {
         Preconditioner::Jacobi => 0,
         Preconditioner::IncompleteCholesky => 1,
         Preconditioner::ParallelIncompleteCholesky => 2,
+        Preconditioner::Multigrid => 3,
     });
     for v in [courant, dt_max, dt_min] {
         w.f64(v);
@@ -455,6 +456,7 @@ fn read_settings(r: &mut Reader) -> Result<SolverSettings> {
             0 => Preconditioner::Jacobi,
             1 => Preconditioner::IncompleteCholesky,
             2 => Preconditioner::ParallelIncompleteCholesky,
+            3 => Preconditioner::Multigrid,
             c => return Err(format!("solver.preconditioner: unknown code {c}")),
         },
         courant: f(r, "courant")?,

@@ -11,6 +11,7 @@
 //! `α = 0`; such groups are found by a flood fill from the surface and given
 //! the Dirichlet value 0.
 
+pub mod amg;
 pub mod pcg;
 pub mod sparse;
 

@@ -1,7 +1,7 @@
 //! Preconditioned conjugate gradients for the pressure Poisson equation.
 //!
 //! [`Pcg::solve`] runs textbook PCG on a symmetric positive definite
-//! [`CsrMatrix`], warm-started from the `x` passed in, with one of three
+//! [`CsrMatrix`], warm-started from the `x` passed in, with one of four
 //! preconditioners:
 //! - [`Preconditioner::Jacobi`]: `M = diag(A)`, applied in parallel and fused
 //!   into the vector update;
@@ -22,7 +22,9 @@
 //!   iteration count is that of IC(0) in a slightly different order. The
 //!   separator is small when consecutive rows are nearby particles (the
 //!   lattice order of a scene, which the flow keeps roughly): 7 % of the
-//!   rows of a 2 mm dam break.
+//!   rows of a 2 mm dam break;
+//! - [`Preconditioner::Multigrid`]: one V-cycle of smoothed-aggregation
+//!   algebraic multigrid ([`super::amg`]), set up anew at every solve.
 //!
 //! # Determinism
 //! For a given input the result is bit-identical whatever the number of rayon
@@ -43,6 +45,7 @@
 
 use rayon::prelude::*;
 
+use super::amg::Multigrid;
 use super::sparse::{CsrMatrix, sparse_dot};
 use crate::solver::settings::Preconditioner;
 
@@ -88,6 +91,7 @@ pub struct Pcg {
     /// Work vector of the reordered IC(0) solves.
     y: Vec<f64>,
     ic: Ic0,
+    multigrid: Multigrid,
 }
 
 /// The IC(0) factor `L D Lᵀ`: strict lower part of `L` by rows (columns
@@ -220,9 +224,10 @@ impl Pcg {
             }
             Preconditioner::IncompleteCholesky => self.ic.factor(a, 1),
             Preconditioner::ParallelIncompleteCholesky => self.ic.factor(a, ic_parts(n)),
+            Preconditioner::Multigrid => self.multigrid.setup(a),
         }
 
-        let mut rz = self.precondition(preconditioner);
+        let mut rz = self.precondition(a, preconditioner);
         self.p.copy_from_slice(&self.z);
         let mut iterations = 0;
         // `true` while `rel` is the true residual of the current `x`.
@@ -246,12 +251,10 @@ impl Pcg {
                     alpha,
                     &mut self.partials,
                 ),
-                Preconditioner::IncompleteCholesky | Preconditioner::ParallelIncompleteCholesky => {
-                    (
-                        update(x, &mut self.r, &self.p, &self.q, alpha, &mut self.partials),
-                        0.0,
-                    )
-                }
+                _ => (
+                    update(x, &mut self.r, &self.p, &self.q, alpha, &mut self.partials),
+                    0.0,
+                ),
             };
             rel = rr.sqrt() / b_norm;
             rel_is_true = false;
@@ -263,7 +266,7 @@ impl Pcg {
                     break;
                 }
                 // The recursive residual drifted: restart from the true one.
-                rz = self.precondition(preconditioner);
+                rz = self.precondition(a, preconditioner);
                 self.p.copy_from_slice(&self.z);
                 continue;
             }
@@ -272,10 +275,7 @@ impl Pcg {
             }
             let rz_new = match preconditioner {
                 Preconditioner::Jacobi => rz_jacobi,
-                Preconditioner::IncompleteCholesky | Preconditioner::ParallelIncompleteCholesky => {
-                    self.ic.apply(&self.r, &mut self.z, &mut self.y);
-                    dot(&self.r, &self.z, &mut self.partials)
-                }
+                _ => self.precondition(a, preconditioner),
             };
             let beta = rz_new / rz;
             rz = rz_new;
@@ -315,7 +315,7 @@ impl Pcg {
     }
 
     /// `z = M⁻¹ r`; returns `r · z`.
-    fn precondition(&mut self, preconditioner: Preconditioner) -> f64 {
+    fn precondition(&mut self, a: &CsrMatrix, preconditioner: Preconditioner) -> f64 {
         match preconditioner {
             Preconditioner::Jacobi => {
                 self.z
@@ -331,6 +331,7 @@ impl Pcg {
             Preconditioner::IncompleteCholesky | Preconditioner::ParallelIncompleteCholesky => {
                 self.ic.apply(&self.r, &mut self.z, &mut self.y)
             }
+            Preconditioner::Multigrid => self.multigrid.apply(a, &self.r, &mut self.z),
         }
         dot(&self.r, &self.z, &mut self.partials)
     }

@@ -95,6 +95,10 @@ pub enum Preconditioner {
     /// (the separator) are ordered last, and the rest of each part is a
     /// block factored and solved independently of the others.
     ParallelIncompleteCholesky,
+    /// One V-cycle of smoothed-aggregation algebraic multigrid
+    /// ([`crate::pressure::amg`]): an iteration count that hardly grows
+    /// with resolution, at a higher cost per iteration.
+    Multigrid,
 }
 
 /// The right-hand side of the pressure Poisson equation.

@@ -16,6 +16,8 @@
 //! - [`run`]: a headless run from start to end time, or resumed from a checkpoint.
 //! - [`checkpoint`]: the solver state saved to a file and loaded back bit for bit.
 //! - [`wall_motion`]: prescribed wall motion (the wave paddle).
+//! - [`validate`]: the reference cases at several resolutions and settings,
+//!   their errors, and the validation report.
 //! - [`live`]: a run stepping in a background thread, steered by commands
 //!   and watched through snapshots (the explorer's engine).
 
@@ -33,4 +35,5 @@ pub mod run;
 pub mod scene;
 pub mod solver;
 pub mod two_phase;
+pub mod validate;
 pub mod wall_motion;

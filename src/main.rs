@@ -7,6 +7,7 @@
 //! before the checkpoint was written, and the process ended at once.
 
 mod explorer;
+mod validate_command;
 
 use clap::{Args, Parser, Subcommand};
 use mps::output::vtk::VtkFormat;
@@ -117,6 +118,23 @@ enum Command {
         /// Scene file (TOML).
         case: PathBuf,
     },
+    /// Run every reference case at several resolutions and solver settings
+    /// and write the validation report.
+    ///
+    /// Writes report.md, report.csv and error_vs_time.svg into the output
+    /// folder; prints a line per run on stderr. Exit code 1 when a baseline
+    /// run exceeds its case's bound or diverges.
+    Validate {
+        /// Coarse resolutions and short windows (under 3 minutes on two cores).
+        #[arg(long)]
+        quick: bool,
+        /// Output folder of the report.
+        #[arg(long, default_value = "out/validate")]
+        out: PathBuf,
+        /// Worker threads; default: one per core.
+        #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+        threads: Option<u16>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -126,6 +144,11 @@ fn main() -> ExitCode {
     };
     match command {
         Command::Check { case } => check(&case),
+        Command::Validate {
+            quick,
+            out,
+            threads,
+        } => validate_command::run(quick, &out, threads.map(usize::from)),
         Command::Run {
             case,
             until,

@@ -24,9 +24,9 @@
 //! piles up on the beach: the level at the gauge falls by about 5 mm over
 //! the run), and its period the time to the next crest.
 
-use mps::probes::{ProbeKind, ProbeSet};
-use mps::scene::{Phase, Scene};
+use mps::scene::Scene;
 use mps::solver::Solver;
+use mps::validate::measure::{crests_and_troughs, first_full_wave, gauge_record, without_air};
 use std::path::Path;
 
 const TARGET_HEIGHT: f64 = 0.0196;
@@ -36,82 +36,11 @@ const SAMPLE: f64 = 0.005;
 
 /// The case with its air regions left out.
 fn water_only() -> Scene {
-    let mut scene = Scene::load(Path::new("cases/breaking_wave.toml")).expect("the case loads");
+    let scene = Scene::load(Path::new("cases/breaking_wave.toml")).expect("the case loads");
     let before = scene.regions.len();
-    scene.regions.retain(|r| r.phase != Phase::Gas);
+    let scene = without_air(scene);
     assert!(scene.regions.len() < before, "the case has air");
     scene
-}
-
-/// Steps the solver to `until`, sampling the gauge `eta_flat` every
-/// [`SAMPLE`] seconds; calls `each` after every step.
-fn run_with_gauge(
-    scene: &Scene,
-    until: f64,
-    mut each: impl FnMut(&Solver),
-) -> (Vec<f64>, Vec<f64>) {
-    let gauge = scene
-        .probes
-        .iter()
-        .find(|p| p.name == "eta_flat")
-        .expect("the case has the gauge eta_flat")
-        .clone();
-    assert!(matches!(gauge.kind, ProbeKind::WaveGauge { x } if x > 0.0 && x < 0.2));
-    let mut probes = ProbeSet::new(vec![gauge], scene.spacing, scene.spacing);
-    let mut solver = Solver::from_scene(scene).expect("the case builds");
-    let (mut time, mut eta) = (vec![], vec![]);
-    let mut value = Vec::new();
-    let mut next = 0.0;
-    while solver.time < until {
-        if solver.time >= next - 1e-12 {
-            value.clear();
-            probes.measure(&solver.particles, None, &mut value);
-            time.push(solver.time);
-            eta.push(value[0]);
-            next += SAMPLE;
-        }
-        if let Err(e) = solver.step_at_most(next - solver.time) {
-            panic!("diverged at t = {:.4} s: {e}", solver.time);
-        }
-        each(&solver);
-    }
-    (time, eta)
-}
-
-/// Crests and troughs of `eta`: the extreme sample of each run of samples
-/// above (crest) or below (trough) the record's mean, after a five-sample
-/// running mean. Returns (time, elevation, is_crest), in time order.
-fn crests_and_troughs(time: &[f64], eta: &[f64]) -> Vec<(f64, f64, bool)> {
-    let n = eta.len();
-    let smooth: Vec<f64> = (0..n)
-        .map(|i| {
-            let (a, b) = (i.saturating_sub(2), (i + 3).min(n));
-            eta[a..b].iter().sum::<f64>() / (b - a) as f64
-        })
-        .collect();
-    let mean = smooth.iter().sum::<f64>() / n as f64;
-    let mut out: Vec<(f64, f64, bool)> = Vec::new();
-    for (i, &e) in smooth.iter().enumerate() {
-        let crest = e > mean;
-        match out.last_mut() {
-            Some(last) if last.2 == crest => {
-                if (crest && e > last.1) || (!crest && e < last.1) {
-                    *last = (time[i], e, crest);
-                }
-            }
-            _ => out.push((time[i], e, crest)),
-        }
-    }
-    out
-}
-
-/// The first full wave after `after` \[s\]: (crest time, height, period).
-fn first_full_wave(extrema: &[(f64, f64, bool)], after: f64) -> Option<(f64, f64, f64)> {
-    let k = (1..extrema.len().saturating_sub(1)).find(|&k| extrema[k].2 && extrema[k].0 > after)?;
-    let (t, crest, _) = extrema[k];
-    let height = crest - 0.5 * (extrema[k - 1].1 + extrema[k + 1].1);
-    let next = extrema[k + 1..].iter().find(|e| e.2)?;
-    Some((t, height, next.0 - t))
 }
 
 #[test]
@@ -124,7 +53,9 @@ fn the_paddle_makes_the_incident_wave_of_the_seed() {
         _ => panic!("the paddle follows a ramped sine"),
     };
     // The run stops once the crest after the first full wave has passed.
-    let (time, eta) = run_with_gauge(&scene, 1.75, |_| {});
+    let mut solver = Solver::from_scene(&scene).expect("the case builds");
+    let (time, eta) = gauge_record(&scene, &mut solver, "eta_flat", 1.75, SAMPLE, |_| {})
+        .unwrap_or_else(|e| panic!("diverged: {e}"));
     let extrema = crests_and_troughs(&time, &eta);
     println!("crests and troughs (t s, eta m, crest): {extrema:.4?}");
     let (at, height, period) = first_full_wave(&extrema, ramp + 0.5 * TARGET_PERIOD)

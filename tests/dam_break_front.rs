@@ -12,68 +12,32 @@
 //! constant offset set in the first 0.07 s), so it is `#[ignore]`d and run on
 //! demand with `cargo test --release -- --ignored`; see the README.
 
-use mps::probes::{ProbeKind, ProbeSet, ProbeSpec};
 use mps::scene::Scene;
 use mps::solver::Solver;
+use mps::validate::measure::{
+    DAM_BREAK_COLUMN, dam_break_front, front_against_martin_moyce, rms_relative_error,
+};
 use std::path::Path;
-
-/// Martin & Moyce (1952), column height = 2 × width: (T, Z).
-const MARTIN_MOYCE: [(f64, f64); 5] = [
-    (0.832, 1.217),
-    (1.219, 1.474),
-    (1.997, 2.292),
-    (2.547, 2.995),
-    (3.345, 4.134),
-];
 
 /// Runs the dam break to T = 3 and returns the front history `(T, Z)`.
 fn front_history() -> Vec<(f64, f64)> {
     let scene = Scene::load(Path::new("cases/dam_break.toml")).expect("scene loads");
     let mut solver = Solver::from_scene(&scene).expect("scene builds");
-    let a = 0.146;
-    let g = scene.gravity.norm();
-    let time_scale = (2.0 * g / a).sqrt();
-    let mut front = ProbeSet::new(
-        vec![ProbeSpec {
-            name: "front".into(),
-            kind: ProbeKind::SurgeFront,
-        }],
-        scene.spacing,
-        scene.solver.re_density * scene.spacing,
-    );
-    let mut z = Vec::new();
-    let mut history = vec![(0.0, 1.0)];
-    let t_end = 3.0 / time_scale;
-    while solver.time < t_end {
-        solver.step().expect("the dam break must not diverge");
-        z.clear();
-        front.measure(&solver.particles, None, &mut z);
-        history.push((solver.time * time_scale, z[0] / a));
-    }
-    history
+    dam_break_front(&mut solver, DAM_BREAK_COLUMN, 3.0, |_| {})
+        .expect("the dam break must not diverge")
 }
 
 /// RMS relative error of Z against Martin & Moyce up to T = 3.0, printed per point.
 fn rms_error(history: &[(f64, f64)]) -> f64 {
-    let at = |t: f64| {
-        let k = history.partition_point(|&(tt, _)| tt < t).max(1);
-        let ((t0, z0), (t1, z1)) = (history[k - 1], history[k]);
-        z0 + (z1 - z0) * (t - t0) / (t1 - t0)
-    };
-    let mut sum = 0.0;
-    let mut count = 0;
+    let points = front_against_martin_moyce(history, 3.0);
     println!("dam break front against Martin & Moyce:");
-    for &(t, z_ref) in MARTIN_MOYCE.iter().filter(|(t, _)| *t <= 3.0) {
-        let z = at(t);
-        let e = (z - z_ref) / z_ref;
+    for &(t, z, z_ref) in &points {
         println!(
             "  T = {t:.3}: Z = {z:.3}, Martin & Moyce {z_ref:.3}, error {:+.2} %",
-            100.0 * e
+            100.0 * (z - z_ref) / z_ref
         );
-        sum += e * e;
-        count += 1;
     }
-    let rms = (sum / count as f64).sqrt();
+    let rms = rms_relative_error(&points);
     println!("  RMS relative error {:.2} %", 100.0 * rms);
     rms
 }

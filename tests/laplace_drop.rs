@@ -12,10 +12,9 @@
 //! keep its shape: the distances of its surface particles from the centroid
 //! spread by less than 0.5 l0 (0.33 l0 on the initial lattice).
 
-use mps::particles::{Kind, Vec2};
-use mps::pressure::PressureRole;
 use mps::scene::Scene;
 use mps::solver::Solver;
+use mps::validate::measure::{DropState, laplace_drop, laplace_drop_scene};
 use std::path::Path;
 
 const L0: f64 = 0.001;
@@ -28,99 +27,27 @@ const END: f64 = 0.3;
 const SHAPE_SPREAD_L0: f64 = 0.5;
 
 fn scene(radius: f64) -> Scene {
-    let gas = radius + GAS_BAND_L0 * L0;
-    let half = gas + 10.0 * L0;
-    let text = format!(
-        r#"name = "Laplace drop"
-gravity = [0.0, 0.0]
-
-[domain]
-min = [{lo:?}, {lo:?}]
-max = [{half:?}, {half:?}]
-
-[particles]
-spacing = {L0:?}
-
-[physics]
-surface_tension = {SIGMA:?}
-
-[solver]
-dt_max = 2e-4
-
-[[fluid]]
-phase = "gas"
-shape = "circle"
-center = [0.0, 0.0]
-radius = {gas:?}
-
-[[fluid]]
-shape = "circle"
-center = [0.0, 0.0]
-radius = {radius:?}
-"#,
-        lo = -half
-    );
-    Scene::parse(&text, Path::new("laplace_drop.toml")).expect("the drop scene loads")
+    laplace_drop_scene(radius, L0, SIGMA, GAS_BAND_L0, 2e-4)
 }
 
-struct Drop {
-    /// Radius of the disk the liquid particles fill [m].
-    radius: f64,
-    /// Time-averaged inner pressure [Pa].
-    pressure: f64,
-    /// Largest spread of the surface radius over the run, in l0.
-    spread: f64,
-}
-
-fn run(radius_l0: f64) -> Drop {
+fn run(radius_l0: f64) -> DropState {
     let scene = scene(radius_l0 * L0);
     let mut solver = Solver::from_scene(&scene).expect("the drop scene builds");
     assert!(solver.gas.is_some(), "the drop sits in gas");
-    let liquid: Vec<usize> = (0..solver.particles.len())
-        .filter(|&i| solver.particles.kind[i] == Kind::Liquid)
-        .collect();
-    let radius = (liquid.len() as f64 / std::f64::consts::PI).sqrt() * L0;
-    let (mut sum, mut samples, mut spread) = (0.0, 0usize, 0.0f64);
-    while solver.time < END {
-        solver.step().expect("the drop must not diverge");
-        let p = &solver.particles;
-        let centroid = liquid.iter().map(|&i| p.position[i]).sum::<Vec2>() / liquid.len() as f64;
-        let roles = solver.pressure_roles();
-        let distances: Vec<f64> = liquid
-            .iter()
-            .filter(|&&i| roles[i] == PressureRole::Surface)
-            .map(|&i| (p.position[i] - centroid).norm())
-            .collect();
-        assert!(!distances.is_empty(), "no surface at t = {}", solver.time);
-        let mean = distances.iter().sum::<f64>() / distances.len() as f64;
-        let sd = (distances.iter().map(|d| (d - mean).powi(2)).sum::<f64>()
-            / distances.len() as f64)
-            .sqrt();
-        spread = spread.max(sd / L0);
+    laplace_drop(&mut solver, (AVERAGE_FROM, END), |s, spread| {
         assert!(
-            sd < SHAPE_SPREAD_L0 * L0,
-            "R = {radius_l0} l0: the drop lost its shape at t = {:.4} s: surface radius \
-             {:.2} ± {:.2} l0",
-            solver.time,
-            mean / L0,
-            sd / L0
+            spread.is_finite(),
+            "R = {radius_l0} l0: no surface at t = {}",
+            s.time
         );
-        if solver.time < AVERAGE_FROM {
-            continue;
-        }
-        let inner: Vec<f64> = liquid
-            .iter()
-            .filter(|&&i| (p.position[i] - centroid).norm() < 0.5 * radius)
-            .map(|&i| p.pressure[i])
-            .collect();
-        sum += inner.iter().sum::<f64>() / inner.len() as f64;
-        samples += 1;
-    }
-    Drop {
-        radius,
-        pressure: sum / samples as f64,
-        spread,
-    }
+        assert!(
+            spread < SHAPE_SPREAD_L0,
+            "R = {radius_l0} l0: the drop lost its shape at t = {:.4} s: surface radius \
+             spread {spread:.2} l0",
+            s.time
+        );
+    })
+    .expect("the drop must not diverge")
 }
 
 #[test]
@@ -128,7 +55,7 @@ fn a_drop_s_inner_pressure_follows_laplace_at_two_radii() {
     for radius_l0 in [8.0, 16.0] {
         let drop = run(radius_l0);
         let laplace = SIGMA / drop.radius;
-        let error = drop.pressure / laplace - 1.0;
+        let error = drop.relative_error(SIGMA);
         println!(
             "R = {radius_l0} l0 (filled {:.2} l0): inner pressure {:.2} Pa, σ/R = {:.2} Pa, \
              error {:+.1} %; surface radius spread at most {:.2} l0",

@@ -8,9 +8,9 @@
 //! 2 % of √(g H).
 
 use mps::particles::Kind;
-use mps::probes::{ProbeKind, ProbeSet};
 use mps::scene::Scene;
 use mps::solver::Solver;
+use mps::validate::measure::{hydrostatic_pressure, top_of};
 use std::path::Path;
 
 #[test]
@@ -18,69 +18,38 @@ fn still_water_keeps_hydrostatic_pressure_and_rest() {
     let scene = Scene::load(Path::new("cases/still_water.toml")).expect("scene loads");
     let mut solver = Solver::from_scene(&scene).expect("scene builds");
     let g = scene.gravity.norm();
-    let rho = scene.liquid.density;
     // Still-water level: top edge of the highest liquid particle at t = 0.
+    let level = top_of(&solver, Kind::Liquid);
     let p = &solver.particles;
-    let level = (0..p.len())
-        .filter(|&i| p.kind[i] == Kind::Liquid)
-        .map(|i| p.position[i].y)
-        .fold(f64::NEG_INFINITY, f64::max)
-        + 0.5 * scene.spacing;
     let bed = (0..p.len())
         .filter(|&i| p.kind[i] == Kind::Liquid)
         .map(|i| p.position[i].y)
         .fold(f64::INFINITY, f64::min)
         - 0.5 * scene.spacing;
     let depth = level - bed;
-    let pressure_probes: Vec<_> = scene
-        .probes
-        .iter()
-        .filter_map(|s| match s.kind {
-            ProbeKind::Pressure { at, .. } => Some((s.name.clone(), at)),
-            _ => None,
-        })
-        .collect();
+    let speed_limit = 0.02 * (g * depth).sqrt();
+    let mut fastest: f64 = 0.0;
+    let probes = hydrostatic_pressure(&scene, &mut solver, (0.5, 1.0), |s| {
+        if s.time >= 0.5 {
+            fastest = fastest.max(s.max_speed());
+        }
+    })
+    .expect("still water must not diverge");
     assert!(
-        pressure_probes.len() >= 2,
+        probes.len() >= 2,
         "the case needs a bottom and a mid-depth probe"
     );
-
-    let mut probes = ProbeSet::new(
-        scene
-            .probes
-            .iter()
-            .filter(|s| matches!(s.kind, ProbeKind::Pressure { .. }))
-            .cloned()
-            .collect(),
-        scene.spacing,
-        scene.solver.re_density * scene.spacing,
-    );
-    let speed_limit = 0.02 * (g * depth).sqrt();
-    let (mut sums, mut samples) = (vec![0.0; pressure_probes.len()], 0usize);
-    let mut fastest: f64 = 0.0;
-    let mut values = Vec::new();
-    while solver.time < 1.0 {
-        solver.step().expect("still water must not diverge");
-        if solver.time >= 0.5 {
-            values.clear();
-            probes.measure(&solver.particles, None, &mut values);
-            for (s, v) in sums.iter_mut().zip(&values) {
-                *s += v;
-            }
-            samples += 1;
-            fastest = fastest.max(solver.max_speed());
-        }
-    }
     println!("still water: {} steps, depth {depth:.4} m", solver.step);
     let mut worst: f64 = 0.0;
-    for ((name, at), sum) in pressure_probes.iter().zip(&sums) {
-        let mean = sum / samples as f64;
-        let expected = rho * g * (level - at.y);
-        let error = (mean - expected).abs() / expected;
+    for probe in &probes {
+        let error = probe.relative_error();
         worst = worst.max(error);
         println!(
-            "  {name} at y = {:.4} m: mean p = {mean:.2} Pa, rho g h = {expected:.2} Pa, error {:.2} %",
-            at.y,
+            "  {} at y = {:.4} m: mean p = {:.2} Pa, rho g h = {:.2} Pa, error {:.2} %",
+            probe.name,
+            probe.y,
+            probe.mean,
+            probe.expected,
             100.0 * error
         );
     }

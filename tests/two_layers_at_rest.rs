@@ -12,9 +12,9 @@
 //! own pressure stays near its hydrostatic ρ_g g × 0.05 m ≈ 0.6 Pa.
 
 use mps::particles::Kind;
-use mps::probes::{ProbeKind, ProbeSet};
 use mps::scene::Scene;
 use mps::solver::Solver;
+use mps::validate::measure::{hydrostatic_pressure, top_of};
 use std::path::Path;
 
 #[test]
@@ -22,74 +22,44 @@ fn water_under_air_keeps_hydrostatic_pressure_and_both_phases_rest() {
     let scene = Scene::load(Path::new("cases/two_layer_at_rest.toml")).expect("scene loads");
     let mut solver = Solver::from_scene(&scene).expect("scene builds");
     assert!(solver.gas.is_some(), "the scene has gas particles");
-    let (g, rho) = (scene.gravity.norm(), scene.liquid.density);
-    let p = &solver.particles;
-    let top_of = |kind: Kind| {
-        (0..p.len())
-            .filter(|&i| p.kind[i] == kind)
-            .map(|i| p.position[i].y)
-            .fold(f64::NEG_INFINITY, f64::max)
-            + 0.5 * scene.spacing
-    };
-    let level = top_of(Kind::Liquid);
-    let air_top = top_of(Kind::Gas);
+    let g = scene.gravity.norm();
+    let level = top_of(&solver, Kind::Liquid);
+    let air_top = top_of(&solver, Kind::Gas);
     let depth = level;
-    let specs: Vec<_> = scene
-        .probes
-        .iter()
-        .filter(|s| matches!(s.kind, ProbeKind::Pressure { .. }))
-        .cloned()
-        .collect();
-    assert!(specs.len() >= 2, "the case needs two pressure probes");
-    let mut probes = ProbeSet::new(
-        specs.clone(),
-        scene.spacing,
-        scene.solver.re_density * scene.spacing,
-    );
-
     let speed_limit = 0.02 * (g * depth).sqrt();
-    let (mut sums, mut samples) = (vec![0.0; specs.len()], 0usize);
     let (mut fastest_liquid, mut fastest_gas): (f64, f64) = (0.0, 0.0);
     let (mut most_reacting, mut max_gas_pressure) = (0usize, 0.0f64);
-    let mut values = Vec::new();
-    while solver.time < 1.0 {
-        solver.step().expect("two layers at rest must not diverge");
-        most_reacting = most_reacting.max(solver.reacting_count());
-        if solver.time >= 0.5 {
-            values.clear();
-            probes.measure(&solver.particles, None, &mut values);
-            for (s, v) in sums.iter_mut().zip(&values) {
-                *s += v;
-            }
-            samples += 1;
-            let p = &solver.particles;
-            for i in 0..p.len() {
-                let speed = p.velocity[i].norm();
-                match p.kind[i] {
-                    Kind::Liquid => fastest_liquid = fastest_liquid.max(speed),
-                    Kind::Gas => fastest_gas = fastest_gas.max(speed),
-                    _ => {}
-                }
-            }
-            max_gas_pressure = max_gas_pressure.max(solver.max_gas_pressure());
+    let probes = hydrostatic_pressure(&scene, &mut solver, (0.5, 1.0), |s| {
+        most_reacting = most_reacting.max(s.reacting_count());
+        if s.time < 0.5 {
+            return;
         }
-    }
+        let p = &s.particles;
+        for i in 0..p.len() {
+            let speed = p.velocity[i].norm();
+            match p.kind[i] {
+                Kind::Liquid => fastest_liquid = fastest_liquid.max(speed),
+                Kind::Gas => fastest_gas = fastest_gas.max(speed),
+                _ => {}
+            }
+        }
+        max_gas_pressure = max_gas_pressure.max(s.max_gas_pressure());
+    })
+    .expect("two layers at rest must not diverge");
+    assert!(probes.len() >= 2, "the case needs two pressure probes");
     let gas = &solver.gas.as_ref().unwrap().settings;
     let air_hydrostatic = gas.density * g * (air_top - level);
     println!("two layers at rest: {} steps", solver.step);
     let mut worst: f64 = 0.0;
-    for (spec, sum) in specs.iter().zip(&sums) {
-        let ProbeKind::Pressure { at, .. } = spec.kind else {
-            unreachable!()
-        };
-        let mean = sum / samples as f64;
-        let expected = rho * g * (level - at.y) + air_hydrostatic;
-        let error = (mean - expected).abs() / expected;
+    for probe in &probes {
+        let error = probe.relative_error();
         worst = worst.max(error);
         println!(
-            "  {} at y = {:.4} m: mean p = {mean:.2} Pa, hydrostatic {expected:.2} Pa, error {:.2} %",
-            spec.name,
-            at.y,
+            "  {} at y = {:.4} m: mean p = {:.2} Pa, hydrostatic {:.2} Pa, error {:.2} %",
+            probe.name,
+            probe.y,
+            probe.mean,
+            probe.expected,
             100.0 * error
         );
     }

@@ -1,6 +1,7 @@
 //! The `mps` command line: a thin layer over the library.
 //!
-//! Exit codes: 0 success; 1 an I/O or internal error; 2 bad input (scene
+//! Exit codes: 0 success; 1 an I/O or internal error, or `mps validate`
+//! found a case outside its bound; 2 bad input (scene
 //! file, options, a damaged or foreign checkpoint); 3 the run diverged;
 //! 4 interrupted by SIGINT, SIGTERM or SIGHUP after writing a checkpoint
 //! (`mps run --resume DIR` continues it); 130 a second such signal arrived

@@ -86,9 +86,14 @@ const GAUGE_SAMPLE: f64 = 0.005;
 /// not fail the command). The quick mode runs the air pocket and the
 /// breaking wave at one spacing only: the pocket diverges at every spacing
 /// coarser than 5 mm that was tried (6.25, 8.33, 10 mm), and the wave costs
-/// 25 s at 8 mm. Spacings are chosen so that the full mode runs in about
-/// half an hour and the quick mode in under 3 minutes on two cores; each
-/// scene's walls and regions are whole multiples of every spacing.
+/// 25 s at 8 mm; its windows are shorter (the pocket has not settled by
+/// 0.9 s, and the wave record ends at 1.4 s, after the trough behind the
+/// first full crest). Spacings are chosen so that the full mode runs in about
+/// half an hour and the quick mode in under 3 minutes on two cores. Where a
+/// region is not a whole number of spacings the lattice rounds it: the
+/// dam-break column (36.5 spacings at 4 mm) at every spacing, the air band
+/// of `two_layers` at 7.5 mm (6.7 rows), the water of the breaking wave at
+/// 6 mm (13.3 rows).
 pub const CASES: [Case; 6] = [
     Case {
         kind: CaseKind::StillWater,
@@ -103,7 +108,7 @@ pub const CASES: [Case; 6] = [
         quick: Plan {
             spacings: &[0.01, 0.0075, 0.005],
             variant_spacings: 1,
-            window: (0.15, 0.3),
+            window: (0.1, 0.25),
         },
     },
     Case {
@@ -135,7 +140,7 @@ pub const CASES: [Case; 6] = [
         quick: Plan {
             spacings: &[0.01, 0.0075, 0.005],
             variant_spacings: 1,
-            window: (0.15, 0.3),
+            window: (0.1, 0.25),
         },
     },
     Case {
@@ -151,7 +156,7 @@ pub const CASES: [Case; 6] = [
         quick: Plan {
             spacings: &[0.005],
             variant_spacings: 0,
-            window: (0.8, 1.0),
+            window: (0.7, 0.9),
         },
     },
     Case {
@@ -167,7 +172,7 @@ pub const CASES: [Case; 6] = [
         quick: Plan {
             spacings: &[0.002, 0.0016, 0.016 / 12.0],
             variant_spacings: 1,
-            window: (0.05, 0.15),
+            window: (0.05, 0.1),
         },
     },
     Case {
@@ -183,7 +188,7 @@ pub const CASES: [Case; 6] = [
         quick: Plan {
             spacings: &[0.008],
             variant_spacings: 0,
-            window: (0.0, 1.75),
+            window: (0.0, 1.4),
         },
     },
 ];

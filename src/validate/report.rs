@@ -150,7 +150,7 @@ pub fn convergence_note(baseline: &[&RunRecord]) -> String {
              and the gap {} under refinement: a bias that a finer lattice does not remove, \
              not a discretisation error that shrinks with l0.",
             if above { "above" } else { "below" },
-            if fine.1 > coarse.1 {
+            if fine.1 > 1.1 * coarse.1 {
                 "grows"
             } else {
                 "does not shrink"
@@ -190,7 +190,7 @@ pub fn markdown(mode: Mode, records: &[RunRecord]) -> String {
     }
     let _ = writeln!(
         out,
-        "\n## Summary (baseline)\n\n| case | error measured | bound | l0 [mm] | error | order | runs within bound | case (finest run) |\n|---|---|---|---|---|---|---|"
+        "\n## Summary (baseline)\n\n| case | error measured | bound | l0 [mm] | error | order | runs within bound | case (finest run) |\n|---|---|---|---|---|---|---|---|"
     );
     for case in &CASES {
         let baseline: Vec<&RunRecord> = records
@@ -298,4 +298,57 @@ pub fn markdown(mode: Mode, records: &[RunRecord]) -> String {
         );
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::StageTimes;
+    use crate::validate::cases::Measurement;
+
+    fn run(l0: f64, signed: Option<f64>) -> RunRecord {
+        RunRecord {
+            case: "c",
+            variant: "baseline",
+            l0,
+            particles: 100,
+            steps: 10,
+            wall_s: 1.0,
+            bound: 0.08,
+            outcome: signed
+                .map(|s| Measurement {
+                    error: s.abs(),
+                    signed: s,
+                    detail: format!("dev {s}"),
+                })
+                .ok_or_else(|| "left the domain".to_string()),
+            times: StageTimes::default(),
+        }
+    }
+
+    #[test]
+    fn a_falling_error_is_called_converging_with_its_order() {
+        let runs = [run(0.008, Some(0.04)), run(0.004, Some(-0.01))];
+        let note = convergence_note(&runs.iter().collect::<Vec<_>>());
+        assert!(note.contains("falls with resolution"), "{note}");
+        assert!(note.contains("order 2.00"), "{note}");
+    }
+
+    #[test]
+    fn a_growing_one_sided_error_is_called_a_bias_and_divergences_are_named() {
+        let runs = [
+            run(0.008, Some(0.05)),
+            run(0.006, Some(0.07)),
+            run(0.004, Some(0.1)),
+            run(0.002, None),
+        ];
+        let note = convergence_note(&runs.iter().collect::<Vec<_>>());
+        assert!(note.contains("does **not** fall"), "{note}");
+        assert!(note.contains("above the reference"), "{note}");
+        assert!(note.contains("grows"), "{note}");
+        assert!(note.contains("Diverged at l0 = 2.000 mm"), "{note}");
+        let csv = csv(&runs);
+        assert_eq!(csv.lines().count(), 5);
+        assert!(csv.lines().last().unwrap().contains(",,,0.08,diverged,"));
+    }
 }

@@ -15,7 +15,6 @@
 use mps::scene::Scene;
 use mps::solver::Solver;
 use mps::validate::measure::{DropState, laplace_drop, laplace_drop_scene};
-use std::path::Path;
 
 const L0: f64 = 0.001;
 const SIGMA: f64 = 0.5;
@@ -75,10 +74,8 @@ fn a_drop_s_inner_pressure_follows_laplace_at_two_radii() {
 
 #[test]
 fn surface_tension_caps_the_time_step_at_the_capillary_limit() {
-    let text = scene(8.0 * L0)
-        .text
-        .replace("dt_max = 2e-4", "dt_max = 1.0");
-    let loose = Scene::parse(&text, Path::new("laplace_drop.toml")).expect("scene loads");
+    // A time step bound far above the capillary limit.
+    let loose = laplace_drop_scene(8.0 * L0, L0, SIGMA, GAS_BAND_L0, 1.0);
     let solver = Solver::from_scene(&loose).expect("scene builds");
     // At rest only the capillary limit (and viscosity's, far larger) apply.
     let rho = 0.5 * (loose.liquid.density + loose.gas.density);
@@ -88,8 +85,7 @@ fn surface_tension_caps_the_time_step_at_the_capillary_limit() {
         (dt - limit).abs() < 1e-12 * limit,
         "dt {dt} vs capillary limit {limit}"
     );
-    let without = text.replace("surface_tension = 0.5", "surface_tension = 0.0");
-    let plain = Scene::parse(&without, Path::new("laplace_drop.toml")).expect("scene loads");
+    let plain = laplace_drop_scene(8.0 * L0, L0, 0.0, GAS_BAND_L0, 1.0);
     let solver = Solver::from_scene(&plain).expect("scene builds");
     assert!(solver.capillary_time_step().is_none());
     assert!(solver.next_time_step() > 10.0 * limit);

@@ -45,7 +45,13 @@ pub fn top_of(solver: &Solver, kind: Kind) -> f64 {
         + 0.5 * solver.spacing
 }
 
-/// Steps a tank at rest to `window.1` \[s\] and averages the scene's
+/// Every measurement steps with full time steps until it passes the end of
+/// its window (as the reference tests always have): landing exactly on the
+/// end would end the run with a shortened step, and a short step kicks the
+/// pressure (it scales as 1/Δt²); measured, in `two_layer_at_rest` it
+/// raised the largest air pressure from 0.6 to 2.3 Pa.
+///
+/// Steps a tank at rest past `window.1` \[s\] and averages the scene's
 /// pressure probes (liquid stage) over every step with `t ≥ window.0`. The
 /// still-water level is the top of the water at t = 0; with gas above it,
 /// the expected pressure adds `ρ_g g` times the air band's height.
@@ -75,7 +81,7 @@ pub fn hydrostatic_pressure(
     let (mut sums, mut samples) = (vec![0.0; specs.len()], 0usize);
     let mut values = Vec::new();
     while solver.time < window.1 {
-        solver.step_at_most(window.1 - solver.time)?;
+        solver.step()?;
         if solver.time >= window.0 {
             values.clear();
             probes.measure(&solver.particles, None, &mut values);
@@ -233,7 +239,7 @@ impl PocketState {
     }
 }
 
-/// Steps the air pocket to `window.1` \[s\], averaging over the steps with
+/// Steps the air pocket past `window.1` \[s\], averaging over the steps with
 /// `t ≥ window.0`; `column` \[m\] is how much higher the open arm's water
 /// starts.
 pub fn air_pocket(
@@ -252,7 +258,7 @@ pub fn air_pocket(
     let area0 = pocket_area(solver);
     let (mut pressure, mut boyle, mut area, mut samples) = (0.0, 0.0, 0.0, 0usize);
     while solver.time < window.1 {
-        solver.step_at_most(window.1 - solver.time)?;
+        solver.step()?;
         each(solver);
         if solver.time < window.0 {
             continue;
@@ -347,7 +353,7 @@ impl DropState {
     }
 }
 
-/// Steps a Laplace drop to `window.1` \[s\], averaging the inner pressure
+/// Steps a Laplace drop past `window.1` \[s\], averaging the inner pressure
 /// over the steps with `t ≥ window.0`; `each` sees the solver and the
 /// surface spread of that step (in l0).
 pub fn laplace_drop(
@@ -362,7 +368,7 @@ pub fn laplace_drop(
     let radius = (liquid.len() as f64 / std::f64::consts::PI).sqrt() * l0;
     let (mut sum, mut samples, mut spread) = (0.0, 0usize, 0.0f64);
     while solver.time < window.1 {
-        solver.step_at_most(window.1 - solver.time)?;
+        solver.step()?;
         let p = &solver.particles;
         let centroid = liquid.iter().map(|&i| p.position[i]).sum::<Vec2>() / liquid.len() as f64;
         let roles = solver.pressure_roles();

@@ -1,12 +1,14 @@
 //! The `mps` command line: a thin layer over the library.
 //!
-//! Exit codes: 0 success; 1 an I/O or internal error; 2 bad input (scene
+//! Exit codes: 0 success; 1 an I/O or internal error, or `mps validate`
+//! found a case outside its bound; 2 bad input (scene
 //! file, options, a damaged or foreign checkpoint); 3 the run diverged;
 //! 4 interrupted by SIGINT, SIGTERM or SIGHUP after writing a checkpoint
 //! (`mps run --resume DIR` continues it); 130 a second such signal arrived
 //! before the checkpoint was written, and the process ended at once.
 
 mod explorer;
+mod validate_command;
 
 use clap::{Args, Parser, Subcommand};
 use mps::output::vtk::VtkFormat;
@@ -117,6 +119,23 @@ enum Command {
         /// Scene file (TOML).
         case: PathBuf,
     },
+    /// Run every reference case at several resolutions and solver settings
+    /// and write the validation report.
+    ///
+    /// Writes report.md, report.csv and error_vs_time.svg into the output
+    /// folder; prints a line per run on stderr. Exit code 1 when a baseline
+    /// run exceeds its case's bound or diverges.
+    Validate {
+        /// Coarse resolutions and short windows (under 3 minutes on two cores).
+        #[arg(long)]
+        quick: bool,
+        /// Output folder of the report.
+        #[arg(long, default_value = "out/validate")]
+        out: PathBuf,
+        /// Worker threads; default: one per core.
+        #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+        threads: Option<u16>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -126,6 +145,11 @@ fn main() -> ExitCode {
     };
     match command {
         Command::Check { case } => check(&case),
+        Command::Validate {
+            quick,
+            out,
+            threads,
+        } => validate_command::run(quick, &out, threads.map(usize::from)),
         Command::Run {
             case,
             until,

@@ -5,18 +5,32 @@
 //! the pressure at the bottom and mid-depth probes, averaged over
 //! 0.5 s ≤ t ≤ 1 s, is within 3 % of ρ g h (h: depth of the probe below the
 //! still-water level), and over that window no particle is faster than
-//! 2 % of √(g H).
+//! 2 % of √(g H). Both with the default preconditioner and with multigrid.
 
 use mps::particles::Kind;
 use mps::scene::Scene;
 use mps::solver::Solver;
+use mps::solver::settings::Preconditioner;
 use mps::validate::measure::{hydrostatic_pressure, top_of};
 use std::path::Path;
 
 #[test]
 fn still_water_keeps_hydrostatic_pressure_and_rest() {
+    check(None);
+}
+
+#[test]
+fn still_water_keeps_hydrostatic_pressure_and_rest_with_multigrid() {
+    check(Some(Preconditioner::Multigrid));
+}
+
+/// The test, with the scene's preconditioner or the one given.
+fn check(preconditioner: Option<Preconditioner>) {
     let scene = Scene::load(Path::new("cases/still_water.toml")).expect("scene loads");
     let mut solver = Solver::from_scene(&scene).expect("scene builds");
+    if let Some(p) = preconditioner {
+        solver.settings.preconditioner = p;
+    }
     let g = scene.gravity.norm();
     // Still-water level: top edge of the highest liquid particle at t = 0.
     let level = top_of(&solver, Kind::Liquid);
@@ -39,7 +53,10 @@ fn still_water_keeps_hydrostatic_pressure_and_rest() {
         probes.len() >= 2,
         "the case needs a bottom and a mid-depth probe"
     );
-    println!("still water: {} steps, depth {depth:.4} m", solver.step);
+    println!(
+        "still water ({:?}): {} steps, depth {depth:.4} m",
+        solver.settings.preconditioner, solver.step
+    );
     let mut worst: f64 = 0.0;
     for probe in &probes {
         let error = probe.relative_error();

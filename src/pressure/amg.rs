@@ -234,12 +234,8 @@ impl Multigrid {
         for k in 0..last {
             let (upper, lower) = self.work.split_at_mut(k + 1);
             let here = &mut upper[k];
-            let level = if k == 0 { a } else { &self.matrices[k] };
-            let (b, x): (&[f64], &mut [f64]) = if k == 0 {
-                (r, &mut *z)
-            } else {
-                (&here.b, &mut here.x)
-            };
+            let (level, b, x) =
+                operands(k, a, &self.matrices, (r, &mut *z), (&here.b, &mut here.x));
             smooth(
                 level,
                 &here.inv_diagonal,
@@ -258,13 +254,14 @@ impl Multigrid {
         }
         // Coarsest.
         {
-            let level = if last == 0 { a } else { &self.matrices[last] };
             let here = &mut self.work[last];
-            let (b, x): (&[f64], &mut [f64]) = if last == 0 {
-                (r, &mut *z)
-            } else {
-                (&here.b, &mut here.x)
-            };
+            let (level, b, x) = operands(
+                last,
+                a,
+                &self.matrices,
+                (r, &mut *z),
+                (&here.b, &mut here.x),
+            );
             let smoother = (&here.inv_diagonal[..], here.omega, &mut here.start[..]);
             self.coarsest.solve(level, smoother, b, x);
         }
@@ -272,12 +269,8 @@ impl Multigrid {
         for k in (0..last).rev() {
             let (upper, lower) = self.work.split_at_mut(k + 1);
             let here = &mut upper[k];
-            let level = if k == 0 { a } else { &self.matrices[k] };
-            let (b, x): (&[f64], &mut [f64]) = if k == 0 {
-                (r, &mut *z)
-            } else {
-                (&here.b, &mut here.x)
-            };
+            let (level, b, x) =
+                operands(k, a, &self.matrices, (r, &mut *z), (&here.b, &mut here.x));
             add_product(&self.transfers[k].prolongator, &lower[0].x, x);
             smooth(
                 level,
@@ -298,6 +291,22 @@ impl Multigrid {
             self.transfers.resize_with(levels, Transfer::default);
             self.work.resize_with(levels, LevelWork::default);
         }
+    }
+}
+
+/// Level `k`'s matrix, right-hand side and solution: at level 0 the
+/// caller's (`a`, `r`, `z`), below it the hierarchy's own.
+fn operands<'a>(
+    k: usize,
+    a: &'a CsrMatrix,
+    matrices: &'a [CsrMatrix],
+    caller: (&'a [f64], &'a mut [f64]),
+    own: (&'a [f64], &'a mut [f64]),
+) -> (&'a CsrMatrix, &'a [f64], &'a mut [f64]) {
+    if k == 0 {
+        (a, caller.0, caller.1)
+    } else {
+        (&matrices[k], own.0, own.1)
     }
 }
 

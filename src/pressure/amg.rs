@@ -341,7 +341,6 @@ fn strong_couplings(a: &CsrMatrix, t: &mut Transfer) {
     let d = &t.diagonal;
     let strong = &mut t.strong;
     strong.row_start.resize(n + 1, 0);
-    strong.row_start[0] = 0;
     t.row_sum
         .par_iter_mut()
         .zip(strong.row_start[1..].par_iter_mut())
@@ -359,12 +358,7 @@ fn strong_couplings(a: &CsrMatrix, t: &mut Transfer) {
             *sum = total;
             *len = count;
         });
-    for i in 0..n {
-        strong.row_start[i + 1] += strong.row_start[i];
-    }
-    let nnz = strong.row_start[n];
-    strong.col.resize(nnz, 0);
-    strong.val.resize(nnz, 0.0);
+    strong.lengths_to_offsets();
     let CsrMatrix {
         row_start,
         col,
@@ -454,7 +448,6 @@ fn smoothed_prolongator(t: &mut Transfer, omega: f64) {
     let n = strong.rows();
     filtered_diagonal.resize(n, 0.0);
     p.row_start.resize(n + 1, 0);
-    p.row_start[0] = 0;
     // Pass 1: filtered diagonals (the row sum less the strong entries) and
     // row lengths.
     filtered_diagonal
@@ -476,12 +469,7 @@ fn smoothed_prolongator(t: &mut Transfer, omega: f64) {
             *df = if lumped > 0.0 { lumped } else { diagonal[i] };
             *len = distinct;
         });
-    for i in 0..n {
-        p.row_start[i + 1] += p.row_start[i];
-    }
-    let nnz = p.row_start[n];
-    p.col.resize(nnz, 0);
-    p.val.resize(nnz, 0.0);
+    p.lengths_to_offsets();
     // Pass 2: the entries.
     let (agg, df) = (&*agg, &*filtered_diagonal);
     let CsrMatrix {

@@ -176,13 +176,7 @@ impl PressureSystem {
                 *b = rhs + divergence_scale * divergence;
                 *len = entries;
             });
-        self.matrix.row_start[0] = 0;
-        for r in 0..unknowns {
-            self.matrix.row_start[r + 1] += self.matrix.row_start[r];
-        }
-        let nnz = self.matrix.row_start[unknowns];
-        self.matrix.col.resize(nnz, 0);
-        self.matrix.val.resize(nnz, 0.0);
+        self.matrix.lengths_to_offsets();
 
         // Pass 2: the entries, diagonal first.
         let row_of = &self.row_of;

@@ -55,6 +55,20 @@ impl CsrMatrix {
         self.row_start.push(self.col.len());
     }
 
+    /// The second half of a two-pass build: with the row lengths in
+    /// `row_start[1..]` (written by a parallel first pass), turns them into
+    /// offsets and sizes `col` and `val` to match, for a second pass that
+    /// fills the rows (see [`crate::parallel::fill_rows`]).
+    pub fn lengths_to_offsets(&mut self) {
+        self.row_start[0] = 0;
+        for r in 1..self.row_start.len() {
+            self.row_start[r] += self.row_start[r - 1];
+        }
+        let nnz = self.row_start[self.row_start.len() - 1];
+        self.col.resize(nnz, 0);
+        self.val.resize(nnz, 0.0);
+    }
+
     /// Number of rows.
     pub fn rows(&self) -> usize {
         self.row_start.len().saturating_sub(1)

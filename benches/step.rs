@@ -19,6 +19,10 @@
 //! After each case the wall time of the measured steps is printed by pass
 //! (ms per step) with the mean CG iterations of both stages.
 //!
+//! A last group, `order`, times the two-phase 3·10^4 case in four particle
+//! orders (see [`particle_order`]), and the two-phase 10^4 case from a mixed
+//! state at t = 0.3 s without and with renumbering ([`mixed_flow_order`]).
+//!
 //! Run: `cargo bench --bench step` (about ten minutes on two cores); one
 //! preconditioner: `cargo bench --bench step -- multigrid`; one case:
 //! `cargo bench --bench step -- multigrid/two_phase/3e4`.
@@ -204,7 +208,135 @@ fn step(c: &mut Criterion) {
             }
         }
     }
+    particle_order(&mut group, &two, &wanted);
     group.finish();
+}
+
+/// The two-phase 3·10^4 case with multigrid on two threads, in four
+/// particle orders: the scene's own (fluid row by row, walls last) and the
+/// same renumbered in cell order (`reorder_interval = 50`), and the
+/// particles shuffled before the first step, left so or renumbered. The
+/// shuffle stands for a flow that has mixed its particles thoroughly; the
+/// scene's order stands for none at all, and on an unmoved lattice it
+/// flatters the passes (every particle sees its neighbours in the same
+/// pattern), so the true cost of a mixed flow lies between.
+fn particle_order(
+    group: &mut criterion::BenchmarkGroup<criterion::measurement::WallTime>,
+    pool: &rayon::ThreadPool,
+    wanted: &dyn Fn(&str) -> bool,
+) {
+    let spacing = spacing_for(Phases::Two, 30_000);
+    let variants = [
+        ("scene", false, 0),
+        ("scene_renumbered", false, 50),
+        ("shuffled", true, 0),
+        ("shuffled_renumbered", true, 50),
+    ];
+    for (label, shuffled, interval) in variants {
+        let id = format!("order/two_phase/3e4/{label}");
+        if !wanted(&id) {
+            continue;
+        }
+        let mut solver = Solver::from_scene(&scene(Phases::Two, spacing)).expect("bench solver");
+        solver.settings.preconditioner = Preconditioner::Multigrid;
+        solver.settings.reorder_interval = interval;
+        if shuffled {
+            shuffle(&mut solver.particles);
+        }
+        pool.install(|| {
+            for _ in 0..WARM_UP {
+                solver.step().expect("warm-up step");
+            }
+        });
+        group.throughput(Throughput::Elements(solver.particles.len() as u64));
+        solver.times = StageTimes::default();
+        let mut gas_iterations = 0;
+        group.bench_function(&id, |b| {
+            b.iter(|| {
+                let report = pool.install(|| solver.step()).expect("bench step");
+                gas_iterations += report.gas_cg_iterations.unwrap_or(0) as u64;
+            })
+        });
+        report(&id, &solver, gas_iterations);
+    }
+    mixed_flow_order(group, pool, wanted);
+}
+
+/// The two-phase 10^4 case with multigrid on two threads, run to
+/// t = 0.3 s in the scene's order (the water column has collapsed and
+/// entrained air) and then timed from that same state without and with
+/// renumbering (the first timed step renumbers).
+fn mixed_flow_order(
+    group: &mut criterion::BenchmarkGroup<criterion::measurement::WallTime>,
+    pool: &rayon::ThreadPool,
+    wanted: &dyn Fn(&str) -> bool,
+) {
+    let labels = [("mixed", 0), ("mixed_renumbered", 1)];
+    if !labels
+        .iter()
+        .any(|(l, _)| wanted(&format!("order/two_phase/1e4/{l}")))
+    {
+        return;
+    }
+    let scene = scene(Phases::Two, spacing_for(Phases::Two, 10_000));
+    let mut solver = Solver::from_scene(&scene).expect("bench solver");
+    solver.settings.preconditioner = Preconditioner::Multigrid;
+    solver.settings.reorder_interval = 0;
+    pool.install(|| {
+        while solver.time < 0.3 {
+            solver.step().expect("step to the mixed state");
+        }
+    });
+    let dir = std::env::temp_dir().join(format!("mps-bench-order-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("bench temp folder");
+    let path = dir.join("mixed.checkpoint");
+    mps::checkpoint::save(&path, &solver, &scene, None).expect("save the mixed state");
+    for (label, interval) in labels {
+        let id = format!("order/two_phase/1e4/{label}");
+        if !wanted(&id) {
+            continue;
+        }
+        let mut solver = mps::checkpoint::load(&path).expect("load").solver;
+        // Renumber once, at the first step (interval 1), then keep that
+        // order for the timed steps.
+        solver.settings.reorder_interval = interval;
+        if interval > 0 {
+            pool.install(|| solver.step()).expect("renumbering step");
+            solver.settings.reorder_interval = 0;
+        }
+        group.throughput(Throughput::Elements(solver.particles.len() as u64));
+        solver.times = StageTimes::default();
+        let mut gas_iterations = 0;
+        group.bench_function(&id, |b| {
+            b.iter(|| {
+                let report = pool.install(|| solver.step()).expect("bench step");
+                gas_iterations += report.gas_cg_iterations.unwrap_or(0) as u64;
+            })
+        });
+        report(&id, &solver, gas_iterations);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Puts the particles of a solver at rest in a fixed pseudo-random order
+/// (Fisher–Yates with a xorshift generator). Only the particle fields need
+/// to move: before the first step every other per-particle state is uniform.
+fn shuffle(particles: &mut mps::particles::Particles) {
+    let n = particles.len();
+    let mut order: Vec<usize> = (0..n).collect();
+    let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+    for i in (1..n).rev() {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        order.swap(i, (x % (i as u64 + 1)) as usize);
+    }
+    let p = particles;
+    p.position = order.iter().map(|&k| p.position[k]).collect();
+    p.velocity = order.iter().map(|&k| p.velocity[k]).collect();
+    p.pressure = order.iter().map(|&k| p.pressure[k]).collect();
+    p.kind = order.iter().map(|&k| p.kind[k]).collect();
+    p.id = order.iter().map(|&k| p.id[k]).collect();
 }
 
 criterion_group!(benches, step);

@@ -186,6 +186,16 @@ impl MovingWalls {
         }
     }
 
+    /// Follows a renumbering of the particles: the particle at index `i`
+    /// is now at `new_index[i]`.
+    pub fn renumber(&mut self, new_index: &[u32]) {
+        for wall in &mut self.walls {
+            for m in &mut wall.members {
+                *m = new_index[*m as usize];
+            }
+        }
+    }
+
     /// The offset \[m\] and velocity \[m/s\] of each moving wall at `t`.
     pub fn states(&self, t: f64) -> impl Iterator<Item = (Vec2, Vec2)> + '_ {
         self.walls.iter().map(move |w| w.motion.state(t))

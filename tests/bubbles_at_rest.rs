@@ -17,6 +17,8 @@
 //!   (reacting gas moves with the liquid stage, `reacting_motion =
 //!   "liquid_stage"`, the default: liquid inertia, gas weight).
 
+mod common;
+
 use mps::particles::Kind;
 use mps::scene::Scene;
 use mps::solver::settings::Coupling;
@@ -47,17 +49,21 @@ fn run(coupling: Coupling, until: f64) -> Outcome {
         .filter(|&i| p.kind[i] == Kind::Liquid)
         .map(|i| p.position[i].y)
         .fold(f64::NEG_INFINITY, f64::max);
-    // Particles keep their index, so the bubbles are the gas below the water level.
-    let bubbles: Vec<usize> = (0..p.len())
+    // The bubbles are the gas below the water level at the start; they are
+    // followed by id, since the solver renumbers its particles as it runs.
+    let bubbles: Vec<u32> = (0..p.len())
         .filter(|&i| p.kind[i] == Kind::Gas && p.position[i].y < level)
+        .map(|i| p.id[i])
         .collect();
-    let liquid: Vec<usize> = (0..p.len())
+    let liquid: Vec<u32> = (0..p.len())
         .filter(|&i| p.kind[i] == Kind::Liquid)
+        .map(|i| p.id[i])
         .collect();
     let mean_y = |s: &Solver| {
+        let at = common::index_by_id(&s.particles);
         bubbles
             .iter()
-            .map(|&i| s.particles.position[i].y)
+            .map(|&id| s.particles.position[at[id as usize]].y)
             .sum::<f64>()
             / bubbles.len() as f64
     };
@@ -85,9 +91,10 @@ fn run(coupling: Coupling, until: f64) -> Outcome {
             .max(solver.max_gas_pressure());
         out.most_reacting = out.most_reacting.max(solver.reacting_count());
         let pos = &solver.particles.position;
+        let at = common::index_by_id(&solver.particles);
         for &g in &bubbles {
             for &l in &liquid {
-                let d = (pos[g] - pos[l]).norm() / scene.spacing;
+                let d = (pos[at[g as usize]] - pos[at[l as usize]]).norm() / scene.spacing;
                 out.min_distance_l0 = out.min_distance_l0.min(d);
             }
         }

@@ -24,10 +24,11 @@ fn flume(motion: &str) -> Scene {
 const SINE: &str = "type = \"sine\"\namplitude = 0.01\nperiod = 0.5\nramp_periods = 1.0";
 
 /// Ids of the paddle's particles: the boundary particles left of x = 0.
-fn paddle(solver: &Solver) -> Vec<usize> {
+fn paddle(solver: &Solver) -> Vec<u32> {
     let p = &solver.particles;
     (0..p.len())
         .filter(|&i| p.kind[i].is_boundary() && p.position[i].x < 0.0 && p.position[i].y > 0.0)
+        .map(|i| p.id[i])
         .collect()
 }
 
@@ -52,20 +53,20 @@ fn a_sine_paddle_moves_exactly_as_its_law_and_the_rest_of_the_walls_stay() {
     let mut solver = Solver::from_scene(&scene).unwrap();
     let members = paddle(&solver);
     assert!(members.len() > 40, "{} paddle particles", members.len());
-    let rest: Vec<Vec2> = members
-        .iter()
-        .map(|&i| solver.particles.position[i])
-        .collect();
-    let bed: Vec<(usize, Vec2)> = (0..solver.particles.len())
-        .filter(|&i| solver.particles.kind[i].is_boundary() && !members.contains(&i))
-        .map(|i| (i, solver.particles.position[i]))
+    let p = &solver.particles;
+    let rest: Vec<Vec2> = members.iter().map(|&id| p.position[id as usize]).collect();
+    let bed: Vec<(u32, Vec2)> = (0..p.len())
+        .filter(|&i| p.kind[i].is_boundary() && !members.contains(&p.id[i]))
+        .map(|i| (p.id[i], p.position[i]))
         .collect();
     let mut max_offset = 0.0f64;
     while solver.time < 0.6 {
         solver.step().unwrap();
+        let at = common::index_by_id(&solver.particles);
         let (d, rate) = sine(solver.time);
         max_offset = max_offset.max(d.abs());
-        for (&i, r0) in members.iter().zip(&rest) {
+        for (&id, r0) in members.iter().zip(&rest) {
+            let i = at[id as usize];
             let r = solver.particles.position[i];
             assert!(
                 (r - (r0 + Vec2::new(d, 0.0))).norm() < 1e-12,
@@ -74,8 +75,8 @@ fn a_sine_paddle_moves_exactly_as_its_law_and_the_rest_of_the_walls_stay() {
             );
             assert!((solver.particles.velocity[i] - Vec2::new(rate, 0.0)).norm() < 1e-12);
         }
-        for &(i, r) in &bed {
-            assert_eq!(solver.particles.position[i], r);
+        for &(id, r) in &bed {
+            assert_eq!(solver.particles.position[at[id as usize]], r);
         }
         // No water behind the paddle face (its first layer is l0/2 behind it).
         let face = d;
@@ -125,11 +126,12 @@ fn a_paddle_driven_by_a_time_series_follows_it() {
     let scene = flume_in(dir.path(), "type = \"file\"\npath = \"paddle.csv\"");
     let mut solver = Solver::from_scene(&scene).unwrap();
     let members = paddle(&solver);
-    let rest = solver.particles.position[members[0]];
+    let rest = solver.particles.position[members[0] as usize];
     let mut worst = 0.0f64;
     while solver.time < 0.6 {
         solver.step().unwrap();
-        let d = solver.particles.position[members[0]].x - rest.x;
+        let at = common::index_by_id(&solver.particles);
+        let d = solver.particles.position[at[members[0] as usize]].x - rest.x;
         worst = worst.max((d - sine(solver.time).0).abs());
     }
     // Linear interpolation of a 0.01 m sine sampled every 5 ms is off by

@@ -14,12 +14,15 @@ use std::path::Path;
 
 /// Allocations in 10 steps of `case` after `warm_up` steps, on one thread
 /// (the current one, so that all the work is counted); `check` sees the
-/// solver after the warm-up.
+/// solver after the warm-up. The particles are renumbered in cell order at
+/// the first step and again in the middle of the 10 (`reorder_interval`), so
+/// a renumbering is counted too.
 fn allocations_after(case: &str, warm_up: usize, check: impl FnOnce(&Solver) + Send) -> usize {
     let scene = Scene::load(Path::new(case)).unwrap();
     let pool = common::current_thread_pool();
     pool.install(|| {
         let mut solver = Solver::from_scene(&scene).unwrap();
+        solver.settings.reorder_interval = warm_up as u64 + 5;
         for _ in 0..warm_up {
             solver.step().unwrap();
         }

@@ -118,6 +118,7 @@ fn settings(w: &mut Writer, s: &SolverSettings) {
         gradient,
         velocity_smoothing,
         domain_margin,
+        reorder_interval,
     } = *s;
     for v in [re_density, re_laplacian, surface_beta, surface_count_beta] {
         w.f64(v);
@@ -152,6 +153,7 @@ fn settings(w: &mut Writer, s: &SolverSettings) {
     });
     w.f64(velocity_smoothing);
     w.f64(domain_margin);
+    w.u64(reorder_interval);
 }
 
 fn gas_settings(w: &mut Writer, g: &GasSettings) {
@@ -479,6 +481,7 @@ fn read_settings(r: &mut Reader) -> Result<SolverSettings> {
         },
         velocity_smoothing: f(r, "velocity_smoothing")?,
         domain_margin: f(r, "domain_margin")?,
+        reorder_interval: r.u64("solver.reorder_interval")?,
     })
 }
 

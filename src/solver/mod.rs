@@ -11,6 +11,7 @@ mod density;
 mod error;
 mod explicit;
 mod gradient;
+pub mod renumber;
 pub mod settings;
 mod smoothing;
 pub mod surface_tension;
@@ -115,6 +116,7 @@ pub struct Solver {
     pressure_floor: Vec<f64>,
     /// Working space of surface tension (empty until it first runs).
     surface: surface_tension::Scratch,
+    renumbering: renumber::Renumbering,
 }
 
 impl Solver {
@@ -188,6 +190,7 @@ impl Solver {
             scratch: vec![Vec2::zeros(); n],
             pressure_floor: vec![0.0; n],
             surface: surface_tension::Scratch::default(),
+            renumbering: renumber::Renumbering::default(),
         }
     }
 
@@ -278,6 +281,12 @@ impl Solver {
         };
         let radius = (reach + SEARCH_SKIN_L0) * self.spacing;
         self.neighbours.build(&self.particles.position, radius);
+        if renumber::due(self) {
+            let list = std::mem::take(&mut self.neighbours);
+            renumber::by_cell(self, &list);
+            self.neighbours = list;
+            self.neighbours.build(&self.particles.position, radius);
+        }
         let t = self.lap(t, |s| &mut s.neighbours);
 
         if surface_tension {

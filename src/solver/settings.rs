@@ -54,6 +54,13 @@ pub struct SolverSettings {
     pub velocity_smoothing: f64,
     /// Particles farther than this from the domain box, in l0, end the run.
     pub domain_margin: f64,
+    /// Steps between renumberings of the particles in cell order (from the
+    /// first step on), which keeps neighbours in space close in memory; 0
+    /// (the default) never renumbers. Particle `id`s stay with the
+    /// particles. Off by default because at the sizes measured it gains
+    /// little and changes the rounding of every result (README, "Particle
+    /// order").
+    pub reorder_interval: u64,
 }
 
 impl Default for SolverSettings {
@@ -78,6 +85,7 @@ impl Default for SolverSettings {
             gradient: GradientForm::MinNeighbour,
             velocity_smoothing: 0.3,
             domain_margin: 0.0,
+            reorder_interval: 0,
         }
     }
 }

@@ -98,6 +98,15 @@ impl GasPhase {
         );
     }
 
+    /// Moves the state the next step reads (reacting marks, gas and
+    /// sealed-body pressures) to the particles' new indices: `values[k] ←
+    /// values[order[k]]`.
+    pub(crate) fn renumber(&mut self, order: &[u32], spare: &mut crate::solver::renumber::Spare) {
+        spare.bool(&mut self.reacting, order);
+        spare.f64(&mut self.pressure, order);
+        spare.f64(&mut self.sealed_pressure, order);
+    }
+
     /// Number of reacting gas particles.
     pub fn reacting_count(&self) -> usize {
         self.reacting.iter().filter(|&&r| r).count()

@@ -235,10 +235,11 @@ pub fn dam_break_face(
     };
     let (x_face, y_top) = (edge(|r| r.x), edge(|r| r.y));
     let half = 0.5 * solver.spacing;
-    let face: Vec<(usize, Vec2)> = liquid
+    // By id: the solver renumbers its particles as it runs.
+    let face: Vec<(u32, Vec2)> = liquid
         .iter()
         .filter(|&&i| (p.position[i].x - x_face).abs() < 1e-3 * solver.spacing)
-        .map(|&i| (i, p.position[i]))
+        .map(|&i| (p.id[i], p.position[i]))
         .collect();
     let (width, height, g) = (x_face + half, y_top + half, solver.gravity.norm());
     while solver.time < t_end {
@@ -246,11 +247,16 @@ pub fn dam_break_face(
         each(solver);
     }
     let t = solver.time;
+    let p = &solver.particles;
+    let mut index_of = vec![usize::MAX; p.len()];
+    for (i, &id) in p.id.iter().enumerate() {
+        index_of[id as usize] = i;
+    }
     let mut rows: Vec<FaceParticle> = face
         .iter()
-        .map(|&(i, r0)| FaceParticle {
+        .map(|&(id, r0)| FaceParticle {
             y: r0.y,
-            measured: 2.0 * (solver.particles.position[i].x - r0.x) / (t * t),
+            measured: 2.0 * (p.position[index_of[id as usize]].x - r0.x) / (t * t),
             theory: initial_face_acceleration(r0.y, width, height, g),
         })
         .collect();
@@ -459,13 +465,17 @@ pub fn laplace_drop(
     mut each: impl FnMut(&Solver, f64),
 ) -> Result<DropState, SolverError> {
     let l0 = solver.spacing;
-    let liquid: Vec<usize> = (0..solver.particles.len())
-        .filter(|&i| solver.particles.kind[i] == Kind::Liquid)
-        .collect();
-    let radius = (liquid.len() as f64 / std::f64::consts::PI).sqrt() * l0;
+    let liquid_of = |s: &Solver| -> Vec<usize> {
+        (0..s.particles.len())
+            .filter(|&i| s.particles.kind[i] == Kind::Liquid)
+            .collect()
+    };
+    let radius = (liquid_of(solver).len() as f64 / std::f64::consts::PI).sqrt() * l0;
     let (mut sum, mut samples, mut spread) = (0.0, 0usize, 0.0f64);
     while solver.time < window.1 {
         solver.step()?;
+        // Found again each step: the solver renumbers its particles.
+        let liquid = liquid_of(solver);
         let p = &solver.particles;
         let centroid = liquid.iter().map(|&i| p.position[i]).sum::<Vec2>() / liquid.len() as f64;
         let roles = solver.pressure_roles();

@@ -188,28 +188,38 @@ fn step(c: &mut Criterion) {
                     spacing * 1e3,
                     solver.particles.len()
                 );
-                group.throughput(Throughput::Elements(solver.particles.len() as u64));
                 let mut pools = vec![("threads2", &two)];
                 if target == 30_000 {
                     pools.push(("threads1", &one));
                 }
                 for (threads, pool) in pools {
-                    let id = format!("{case}/{threads}");
-                    solver.times = StageTimes::default();
-                    let mut gas_iterations = 0;
-                    group.bench_function(&id, |b| {
-                        b.iter(|| {
-                            let report = pool.install(|| solver.step()).expect("bench step");
-                            gas_iterations += report.gas_cg_iterations.unwrap_or(0) as u64;
-                        })
-                    });
-                    report(&id, &solver, gas_iterations);
+                    time_steps(&mut group, &format!("{case}/{threads}"), pool, &mut solver);
                 }
             }
         }
     }
     particle_order(&mut group, &two, &wanted);
     group.finish();
+}
+
+/// Times `solver.step()` on `pool` as the benchmark `id` (throughput in
+/// particle-steps), then prints the split of the timed steps by pass.
+fn time_steps(
+    group: &mut criterion::BenchmarkGroup<criterion::measurement::WallTime>,
+    id: &str,
+    pool: &rayon::ThreadPool,
+    solver: &mut Solver,
+) {
+    group.throughput(Throughput::Elements(solver.particles.len() as u64));
+    solver.times = StageTimes::default();
+    let mut gas_iterations = 0;
+    group.bench_function(id, |b| {
+        b.iter(|| {
+            let report = pool.install(|| solver.step()).expect("bench step");
+            gas_iterations += report.gas_cg_iterations.unwrap_or(0) as u64;
+        })
+    });
+    report(id, solver, gas_iterations);
 }
 
 /// The two-phase 3·10^4 case with multigrid on two threads, in four
@@ -248,16 +258,7 @@ fn particle_order(
                 solver.step().expect("warm-up step");
             }
         });
-        group.throughput(Throughput::Elements(solver.particles.len() as u64));
-        solver.times = StageTimes::default();
-        let mut gas_iterations = 0;
-        group.bench_function(&id, |b| {
-            b.iter(|| {
-                let report = pool.install(|| solver.step()).expect("bench step");
-                gas_iterations += report.gas_cg_iterations.unwrap_or(0) as u64;
-            })
-        });
-        report(&id, &solver, gas_iterations);
+        time_steps(group, &id, pool, &mut solver);
     }
     mixed_flow_order(group, pool, wanted);
 }
@@ -304,16 +305,7 @@ fn mixed_flow_order(
             pool.install(|| solver.step()).expect("renumbering step");
             solver.settings.reorder_interval = 0;
         }
-        group.throughput(Throughput::Elements(solver.particles.len() as u64));
-        solver.times = StageTimes::default();
-        let mut gas_iterations = 0;
-        group.bench_function(&id, |b| {
-            b.iter(|| {
-                let report = pool.install(|| solver.step()).expect("bench step");
-                gas_iterations += report.gas_cg_iterations.unwrap_or(0) as u64;
-            })
-        });
-        report(&id, &solver, gas_iterations);
+        time_steps(group, &id, pool, &mut solver);
     }
     std::fs::remove_dir_all(&dir).ok();
 }

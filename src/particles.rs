@@ -81,6 +81,20 @@ impl Particles {
         self.kind.push(kind);
     }
 
+    /// `index[id]`: where the particle with `id` is now (`usize::MAX` for an
+    /// id not present). The solver may renumber its particles as it runs
+    /// (`reorder_interval`), so whatever follows particles across steps keeps
+    /// their ids and looks them up here.
+    pub fn index_by_id(&self) -> Vec<usize> {
+        let mut index = vec![usize::MAX; self.len()];
+        for (i, &id) in self.id.iter().enumerate() {
+            if let Some(slot) = index.get_mut(id as usize) {
+                *slot = i;
+            }
+        }
+        index
+    }
+
     /// How many particles are of `kind`.
     pub fn count(&self, kind: Kind) -> usize {
         self.kind.iter().filter(|&&k| k == kind).count()

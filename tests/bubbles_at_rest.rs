@@ -17,8 +17,6 @@
 //!   (reacting gas moves with the liquid stage, `reacting_motion =
 //!   "liquid_stage"`, the default: liquid inertia, gas weight).
 
-mod common;
-
 use mps::particles::Kind;
 use mps::scene::Scene;
 use mps::solver::settings::Coupling;
@@ -60,7 +58,7 @@ fn run(coupling: Coupling, until: f64) -> Outcome {
         .map(|i| p.id[i])
         .collect();
     let mean_y = |s: &Solver| {
-        let at = common::index_by_id(&s.particles);
+        let at = s.particles.index_by_id();
         bubbles
             .iter()
             .map(|&id| s.particles.position[at[id as usize]].y)
@@ -91,7 +89,7 @@ fn run(coupling: Coupling, until: f64) -> Outcome {
             .max(solver.max_gas_pressure());
         out.most_reacting = out.most_reacting.max(solver.reacting_count());
         let pos = &solver.particles.position;
-        let at = common::index_by_id(&solver.particles);
+        let at = solver.particles.index_by_id();
         for &g in &bubbles {
             for &l in &liquid {
                 let d = (pos[at[g as usize]] - pos[at[l as usize]]).norm() / scene.spacing;

@@ -62,7 +62,7 @@ fn a_sine_paddle_moves_exactly_as_its_law_and_the_rest_of_the_walls_stay() {
     let mut max_offset = 0.0f64;
     while solver.time < 0.6 {
         solver.step().unwrap();
-        let at = common::index_by_id(&solver.particles);
+        let at = solver.particles.index_by_id();
         let (d, rate) = sine(solver.time);
         max_offset = max_offset.max(d.abs());
         for (&id, r0) in members.iter().zip(&rest) {
@@ -130,7 +130,7 @@ fn a_paddle_driven_by_a_time_series_follows_it() {
     let mut worst = 0.0f64;
     while solver.time < 0.6 {
         solver.step().unwrap();
-        let at = common::index_by_id(&solver.particles);
+        let at = solver.particles.index_by_id();
         let d = solver.particles.position[at[members[0] as usize]].x - rest.x;
         worst = worst.max((d - sine(solver.time).0).abs());
     }

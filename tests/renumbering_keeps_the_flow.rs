@@ -62,7 +62,7 @@ fn compare_orders(scene: &Scene, steps: usize, every: u64) -> (Solver, Solver) {
             .count();
         assert!(moved > 0, "the renumbered run renumbered nothing");
         let (a, b) = (&plain.particles, &renumbered.particles);
-        let (ia, ib) = (common::index_by_id(a), common::index_by_id(b));
+        let (ia, ib) = (a.index_by_id(), b.index_by_id());
         let max_pressure = a.pressure.iter().fold(0.0f64, |m, p| m.max(p.abs()));
         for id in 0..a.len() {
             let (i, j) = (ia[id], ib[id]);

@@ -248,10 +248,7 @@ pub fn dam_break_face(
     }
     let t = solver.time;
     let p = &solver.particles;
-    let mut index_of = vec![usize::MAX; p.len()];
-    for (i, &id) in p.id.iter().enumerate() {
-        index_of[id as usize] = i;
-    }
+    let index_of = p.index_by_id();
     let mut rows: Vec<FaceParticle> = face
         .iter()
         .map(|&(id, r0)| FaceParticle {

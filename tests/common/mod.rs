@@ -79,17 +79,6 @@ pub mod counting {
 }
 
 /// Runs `f` in a fresh rayon pool of `threads` worker threads.
-/// `index[id]`: where the particle with `id` is now. The solver renumbers
-/// its particles as it runs (`reorder_interval`), so a test that follows
-/// particles across steps keeps their ids and looks them up with this.
-pub fn index_by_id(particles: &mps::particles::Particles) -> Vec<usize> {
-    let mut index = vec![usize::MAX; particles.len()];
-    for (i, &id) in particles.id.iter().enumerate() {
-        index[id as usize] = i;
-    }
-    index
-}
-
 pub fn with_threads<R: Send>(threads: usize, f: impl FnOnce() -> R + Send) -> R {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)

@@ -16,11 +16,24 @@
 //!    neighbours (prefix sum → `offsets`), once to write them, each particle into
 //!    its own disjoint slice of `indices`.
 //!
+//! [`NeighbourList::build_with_near`] also keeps, in the fill scan, a
+//! sub-list of the neighbours closer than a second, shorter radius
+//! ([`NeighbourList::near`]), in the same relative order. It is stored in
+//! the full list's layout (particle `i`'s near neighbours at the start of
+//! its full slot), so it needs no count pass and no offsets of its own.
+//! Why: the solver searches once per step out to its Laplacian radius
+//! (4 l0 and a skin), but most of its passes only look as far as the
+//! number-density radius (2.1 l0), and walking the whole list made them
+//! visit three times the neighbours they use. A pass that ignores every
+//! neighbour beyond the short radius gives the same sums over either list,
+//! bit for bit, because the order of the terms it adds is the same.
+//!
 //! Cost: O(N + C) for the grid (C cells, bounded by `4N + 1024`) plus
 //! O(N · k) for the scans, with k the mean number of particles in a 3×3
 //! block (≈ 9/π times the neighbour count for a uniform layout). Memory is
-//! O(N + C + total neighbours); all buffers are kept and reused, so a rebuild
-//! of a list of the same size does not allocate.
+//! O(N + C + total neighbours), the near list doubling the last term; all
+//! buffers are kept and reused, so a rebuild of a list of the same size does
+//! not allocate.
 
 use rayon::prelude::*;
 
@@ -42,6 +55,12 @@ const GRAIN: usize = 512;
 pub struct NeighbourList {
     offsets: Vec<u32>,
     indices: Vec<u32>,
+    /// The neighbours closer than `near_radius`: particle `i`'s are the
+    /// first `near_len[i]` entries of its slot `offsets[i]..offsets[i + 1]`
+    /// (both empty when the list was built without a near radius).
+    near_indices: Vec<u32>,
+    near_len: Vec<u32>,
+    near_radius: Option<f64>,
     /// Cell id of each particle.
     cell_of: Vec<u32>,
     /// `cell_start[c]..cell_start[c + 1]` is the range of cell `c` in `order`.
@@ -145,15 +164,24 @@ struct Cells<'a> {
     order: &'a [u32],
     sorted: &'a [Vec2],
     r2: f64,
+    /// Squared radius of the near sub-list (at most `r2`).
+    near_r2: f64,
 }
 
 impl Cells<'_> {
-    /// Calls `f(j, is_neighbour)` for every candidate `j` in the 3×3 cell
-    /// block of particle `i` (at `p`, in cell `cell`), in the documented
-    /// order; `is_neighbour` is computed without branching, so the callers
-    /// can count and store without mispredicted branches.
-    #[inline]
-    fn for_each_candidate(&self, i: usize, p: &Vec2, cell: u32, mut f: impl FnMut(u32, bool)) {
+    /// Calls `f(j, is_neighbour, is_near)` for every candidate `j` in the
+    /// 3×3 cell block of particle `i` (at `p`, in cell `cell`), in the
+    /// documented order; `is_near` is false unless `NEAR`. The tests are
+    /// computed without branching, so the callers can count and store
+    /// without mispredicted branches.
+    #[inline(always)]
+    fn for_each_candidate<const NEAR: bool>(
+        &self,
+        i: usize,
+        p: &Vec2,
+        cell: u32,
+        mut f: impl FnMut(u32, bool, bool),
+    ) {
         let nx = self.grid.nx;
         let cell = cell as usize;
         let (cx, cy) = (cell % nx, cell / nx);
@@ -167,7 +195,9 @@ impl Cells<'_> {
             let lo = self.cell_start[row + x_lo] as usize;
             let hi = self.cell_start[row + x_hi + 1] as usize;
             for (q, &j) in self.sorted[lo..hi].iter().zip(&self.order[lo..hi]) {
-                f(j, within(p, q, self.r2) & (j != i));
+                let other = j != i;
+                let close = NEAR && within(p, q, self.near_r2) & other;
+                f(j, within(p, q, self.r2) & other, close);
             }
         }
     }
@@ -176,26 +206,40 @@ impl Cells<'_> {
     #[inline]
     fn count(&self, i: usize, p: &Vec2, cell: u32) -> u32 {
         let mut k = 0u32;
-        self.for_each_candidate(i, p, cell, |_, hit| k += u32::from(hit));
+        self.for_each_candidate::<false>(i, p, cell, |_, hit, _| k += u32::from(hit));
         k
     }
 
     /// Writes the neighbours of particle `i` into `out`, which has exactly
-    /// [`Cells::count`] entries.
+    /// [`Cells::count`] entries, and, if `NEAR`, its near neighbours into the
+    /// start of `near_out` (as long as `out`); returns how many are near.
     #[inline]
-    fn write(&self, i: usize, p: &Vec2, cell: u32, out: &mut [u32]) {
+    fn write<const NEAR: bool>(
+        &self,
+        i: usize,
+        p: &Vec2,
+        cell: u32,
+        out: &mut [u32],
+        near_out: &mut [u32],
+    ) -> u32 {
         let len = out.len();
-        let mut k = 0;
-        self.for_each_candidate(i, p, cell, |j, hit| {
+        let (mut k, mut m) = (0, 0);
+        self.for_each_candidate::<NEAR>(i, p, cell, |j, hit, close| {
             // Store every candidate at the cursor and advance only on a hit:
             // a miss is overwritten by the next hit, and after the last hit
-            // the cursor is at `len` and stores stop.
+            // the cursor is at `len` and stores stop. A near neighbour is a
+            // neighbour, so the near cursor never passes the other.
             if k < len {
                 out[k] = j;
+                if NEAR {
+                    near_out[m] = j;
+                }
             }
             k += usize::from(hit);
+            m += usize::from(close);
         });
         debug_assert_eq!(k, len);
+        m as u32
     }
 }
 
@@ -225,6 +269,24 @@ impl NeighbourList {
     /// positive (or NaN), if there are `u32::MAX` particles or more, or if the
     /// total number of neighbour entries exceeds `u32::MAX`.
     pub fn build(&mut self, positions: &[Vec2], radius: f64) {
+        self.build_lists(positions, radius, None);
+    }
+
+    /// [`NeighbourList::build`], and also the sub-list [`NeighbourList::near`]
+    /// of the neighbours closer than `near_radius` (same squared test).
+    ///
+    /// # Panics
+    /// As [`NeighbourList::build`], and if `near_radius` is not in
+    /// `(0, radius]`.
+    pub fn build_with_near(&mut self, positions: &[Vec2], radius: f64, near_radius: f64) {
+        assert!(
+            near_radius > 0.0 && near_radius <= radius,
+            "near radius must lie in (0, {radius}], got {near_radius}"
+        );
+        self.build_lists(positions, radius, Some(near_radius));
+    }
+
+    fn build_lists(&mut self, positions: &[Vec2], radius: f64, near_radius: Option<f64>) {
         assert!(
             radius > 0.0,
             "neighbour search radius must be positive, got {radius}"
@@ -238,6 +300,12 @@ impl NeighbourList {
         self.offsets.clear();
         self.offsets.resize(n + 1, 0);
         self.indices.clear();
+        self.near_radius = near_radius;
+        self.near_indices.clear();
+        self.near_len.clear();
+        if near_radius.is_some() {
+            self.near_len.resize(n, 0);
+        }
         self.cell_of.clear();
         self.order.clear();
         self.sorted.clear();
@@ -340,6 +408,8 @@ impl NeighbourList {
             order: &self.order,
             sorted: &self.sorted,
             r2: radius * radius,
+            // Unused without a near list.
+            near_r2: near_radius.map_or(0.0, |r| r * r),
         };
         let cell_of = &self.cell_of;
 
@@ -357,17 +427,34 @@ impl NeighbourList {
             });
         }
 
-        // 5. Fill pass, each particle into its own slice.
+        // 5. Fill pass, each particle into its own slots.
         self.indices.resize(total as usize, 0);
-        fill(
-            &cells,
-            positions,
-            cell_of,
-            &self.offsets,
-            0,
-            n,
-            &mut self.indices,
-        );
+        if near_radius.is_some() {
+            self.near_indices.resize(total as usize, 0);
+        }
+        let out = Out {
+            indices: &mut self.indices,
+            near_indices: &mut self.near_indices,
+            near_len: &mut self.near_len,
+        };
+        fill(&cells, positions, cell_of, &self.offsets, 0..n, out);
+    }
+
+    /// The neighbours of particle `i` closer than the near radius, in the
+    /// order of [`NeighbourList::of`], when the list was built with
+    /// [`NeighbourList::build_with_near`]; otherwise all of `of(i)`. Either
+    /// way every neighbour closer than the near radius is in it.
+    pub fn near(&self, i: usize) -> &[u32] {
+        if self.near_radius.is_none() {
+            return self.of(i);
+        }
+        let start = self.offsets[i] as usize;
+        &self.near_indices[start..start + self.near_len[i] as usize]
+    }
+
+    /// The radius of [`NeighbourList::near`], if it was built with one.
+    pub fn near_radius(&self) -> Option<f64> {
+        self.near_radius
     }
 
     /// The neighbours of particle `i`.
@@ -410,31 +497,78 @@ impl NeighbourList {
     }
 }
 
-/// Writes the neighbours of particles `lo..hi` into `out`, which is the part
-/// of the index array from `offsets[lo]` to `offsets[hi]`, splitting the
+/// The parts of the output arrays that belong to a range of particles.
+struct Out<'a> {
+    indices: &'a mut [u32],
+    /// Empty when there is no near list.
+    near_indices: &'a mut [u32],
+    near_len: &'a mut [u32],
+}
+
+impl<'a> Out<'a> {
+    /// Splits off the first `particles` particles, whose entries are the
+    /// first `entries`.
+    fn split(self, particles: usize, entries: usize) -> (Out<'a>, Out<'a>) {
+        let (indices, indices_hi) = self.indices.split_at_mut(entries);
+        let near = if self.near_indices.is_empty() {
+            0
+        } else {
+            entries
+        };
+        let (near_indices, near_indices_hi) = self.near_indices.split_at_mut(near);
+        let split_len = if self.near_len.is_empty() {
+            0
+        } else {
+            particles
+        };
+        let (near_len, near_len_hi) = self.near_len.split_at_mut(split_len);
+        (
+            Out {
+                indices,
+                near_indices,
+                near_len,
+            },
+            Out {
+                indices: indices_hi,
+                near_indices: near_indices_hi,
+                near_len: near_len_hi,
+            },
+        )
+    }
+}
+
+/// Writes the neighbours of the particles in `range` into `out`, which holds
+/// their part of the arrays (from `offsets[range.start]`), splitting the
 /// range recursively into disjoint halves for rayon.
 fn fill(
     cells: &Cells,
     positions: &[Vec2],
     cell_of: &[u32],
     offsets: &[u32],
-    lo: usize,
-    hi: usize,
-    out: &mut [u32],
+    range: std::ops::Range<usize>,
+    out: Out,
 ) {
+    let (lo, hi) = (range.start, range.end);
     if hi - lo <= GRAIN {
         let base = offsets[lo] as usize;
         for i in lo..hi {
-            let seg = &mut out[offsets[i] as usize - base..offsets[i + 1] as usize - base];
-            cells.write(i, &positions[i], cell_of[i], seg);
+            let slot = offsets[i] as usize - base..offsets[i + 1] as usize - base;
+            let (p, cell) = (&positions[i], cell_of[i]);
+            if out.near_len.is_empty() {
+                cells.write::<false>(i, p, cell, &mut out.indices[slot], &mut []);
+            } else {
+                let near_out = &mut out.near_indices[slot.clone()];
+                out.near_len[i - lo] =
+                    cells.write::<true>(i, p, cell, &mut out.indices[slot], near_out);
+            }
         }
         return;
     }
     let mid = lo + (hi - lo) / 2;
-    let (left, right) = out.split_at_mut((offsets[mid] - offsets[lo]) as usize);
+    let (left, right) = out.split(mid - lo, (offsets[mid] - offsets[lo]) as usize);
     rayon::join(
-        || fill(cells, positions, cell_of, offsets, lo, mid, left),
-        || fill(cells, positions, cell_of, offsets, mid, hi, right),
+        || fill(cells, positions, cell_of, offsets, lo..mid, left),
+        || fill(cells, positions, cell_of, offsets, mid..hi, right),
     );
 }
 

@@ -93,6 +93,48 @@ proptest! {
         list.build(&a, ra);
         prop_assert_eq!(sorted_lists(&list), brute_force(&a, ra));
     }
+
+    /// The near sub-list is the full list filtered by the shorter radius,
+    /// in the full list's order (so sums over it add the same terms in the
+    /// same order), and the full list is what `build` alone gives.
+    #[test]
+    fn near_list_is_the_full_list_filtered_in_order(
+        (positions, radius) in particle_set(),
+        fraction in prop_oneof![Just(1.0), 0.05f64..1.0],
+        (other, other_radius) in particle_set(),
+    ) {
+        let near_radius = radius * fraction;
+        let mut list = NeighbourList::new();
+        // Built first for another set, so stale buffers would show.
+        list.build_with_near(&other, other_radius, other_radius * 0.5);
+        list.build_with_near(&positions, radius, near_radius);
+        let mut plain = NeighbourList::new();
+        plain.build(&positions, radius);
+        prop_assert_eq!(list.indices(), plain.indices());
+        prop_assert_eq!(list.near_radius(), Some(near_radius));
+        let r2 = near_radius * near_radius;
+        for i in 0..positions.len() {
+            let expected: Vec<u32> = list
+                .of(i)
+                .iter()
+                .copied()
+                .filter(|&j| {
+                    let d = positions[j as usize] - positions[i];
+                    d.x * d.x + d.y * d.y < r2
+                })
+                .collect();
+            prop_assert_eq!(list.near(i), &expected[..], "particle {}", i);
+            // Without a near radius, `near` is the whole list.
+            prop_assert_eq!(plain.near(i), plain.of(i));
+        }
+    }
+}
+
+#[test]
+#[should_panic(expected = "near radius must lie in")]
+fn near_radius_beyond_the_search_radius_panics() {
+    let mut list = NeighbourList::new();
+    list.build_with_near(&[Vec2::new(0.0, 0.0)], 1.0, 1.5);
 }
 
 #[test]

@@ -66,15 +66,18 @@ const DENSE_ROWS: usize = 400;
 const STALL_RATIO: f64 = 0.8;
 /// Levels at most (the caller's matrix included).
 const MAX_LEVELS: usize = 16;
-/// Rows per parallel task of the vector loops (and per chunk of the
-/// reductions).
-const SMOOTHER_ROWS: usize = 2048;
+/// Rows per chunk of the reductions (fixed: it sets their rounding).
+const REDUCTION_ROWS: usize = 2048;
+/// Rows per parallel task of the loops without a reduction (products,
+/// smoothing, vector updates): small, so that a level of a few thousand
+/// rows is still shared by the threads.
+const ROW_GRAIN: usize = 256;
 /// Power iterations of the estimate of `λ_max(D⁻¹ A)`.
 const POWER_STEPS: usize = 4;
 /// Rows per block of the sparse products are `rows / PRODUCT_BLOCKS` (at
 /// least [`MIN_PRODUCT_ROWS`]).
 const PRODUCT_BLOCKS: usize = 32;
-const MIN_PRODUCT_ROWS: usize = 512;
+const MIN_PRODUCT_ROWS: usize = 64;
 /// No aggregate.
 const NONE: u32 = u32::MAX;
 
@@ -316,7 +319,7 @@ fn operands<'a>(
 fn inverse_diagonal(a: &CsrMatrix, out: &mut [f64]) -> f64 {
     out.par_iter_mut()
         .enumerate()
-        .with_min_len(SMOOTHER_ROWS)
+        .with_min_len(ROW_GRAIN)
         .map(|(i, d)| {
             let v = a.diagonal_entry(i);
             *d = if v > 0.0 { 1.0 / v } else { 1.0 };
@@ -345,7 +348,7 @@ fn strong_couplings(a: &CsrMatrix, t: &mut Transfer) {
         .par_iter_mut()
         .zip(strong.row_start[1..].par_iter_mut())
         .enumerate()
-        .with_min_len(SMOOTHER_ROWS)
+        .with_min_len(ROW_GRAIN)
         .for_each(|(i, (sum, len))| {
             let (cols, vals) = a.row(i);
             let mut count = 0;
@@ -454,7 +457,7 @@ fn smoothed_prolongator(t: &mut Transfer, omega: f64) {
         .par_iter_mut()
         .zip(p.row_start[1..].par_iter_mut())
         .enumerate()
-        .with_min_len(SMOOTHER_ROWS)
+        .with_min_len(ROW_GRAIN)
         .for_each(|(i, (df, len))| {
             let (cols, vals) = strong.row(i);
             let mut strong_sum = 0.0;
@@ -652,17 +655,17 @@ fn smooth(
     if from_zero {
         x.par_iter_mut()
             .enumerate()
-            .with_min_len(SMOOTHER_ROWS)
+            .with_min_len(ROW_GRAIN)
             .for_each(|(i, x)| *x = omega * d[i] * b[i]);
         return;
     }
     let current: &[f64] = x;
     next.par_iter_mut()
         .enumerate()
-        .with_min_len(SMOOTHER_ROWS)
+        .with_min_len(ROW_GRAIN)
         .for_each(|(i, y)| *y = current[i] + omega * d[i] * (b[i] - a.row_dot(i, current)));
-    x.par_chunks_mut(SMOOTHER_ROWS)
-        .zip(next.par_chunks(SMOOTHER_ROWS))
+    x.par_chunks_mut(ROW_GRAIN)
+        .zip(next.par_chunks(ROW_GRAIN))
         .for_each(|(x, y)| x.copy_from_slice(y));
 }
 
@@ -684,14 +687,14 @@ fn largest_eigenvalue(
     }
     v.par_iter_mut()
         .enumerate()
-        .with_min_len(SMOOTHER_ROWS)
+        .with_min_len(ROW_GRAIN)
         .for_each(|(i, v)| *v = ((i * 7919 + 13) % 101) as f64 / 101.0 - 0.5);
     let mut estimate = 0.0;
     for _ in 0..POWER_STEPS {
         let vr: &[f64] = v;
         w.par_iter_mut()
             .enumerate()
-            .with_min_len(SMOOTHER_ROWS)
+            .with_min_len(ROW_GRAIN)
             .for_each(|(i, w)| *w = inv_diagonal[i] * a.row_dot(i, vr));
         let (vv, ww) = (norm_squared(v, partials), norm_squared(w, partials));
         if !(vv > 0.0 && ww > 0.0) {
@@ -701,7 +704,7 @@ fn largest_eigenvalue(
         let scale = 1.0 / ww.sqrt();
         v.par_iter_mut()
             .zip(w.par_iter())
-            .with_min_len(SMOOTHER_ROWS)
+            .with_min_len(ROW_GRAIN)
             .for_each(|(v, w)| *v = w * scale);
     }
     (1.1 * estimate).min(gershgorin).max(f64::MIN_POSITIVE)
@@ -709,10 +712,10 @@ fn largest_eigenvalue(
 
 /// `|v|²`, summed by fixed chunks in order (independent of the threads).
 fn norm_squared(v: &[f64], partials: &mut Vec<f64>) -> f64 {
-    partials.resize(v.len().div_ceil(SMOOTHER_ROWS), 0.0);
+    partials.resize(v.len().div_ceil(REDUCTION_ROWS), 0.0);
     partials
         .par_iter_mut()
-        .zip(v.par_chunks(SMOOTHER_ROWS))
+        .zip(v.par_chunks(REDUCTION_ROWS))
         .for_each(|(p, c)| *p = c.iter().map(|x| x * x).sum());
     partials.iter().sum()
 }
@@ -721,7 +724,7 @@ fn norm_squared(v: &[f64], partials: &mut Vec<f64>) -> f64 {
 fn residual(a: &CsrMatrix, b: &[f64], x: &[f64], r: &mut [f64]) {
     r.par_iter_mut()
         .enumerate()
-        .with_min_len(SMOOTHER_ROWS)
+        .with_min_len(ROW_GRAIN)
         .for_each(|(i, r)| *r = b[i] - a.row_dot(i, x));
 }
 
@@ -729,7 +732,7 @@ fn residual(a: &CsrMatrix, b: &[f64], x: &[f64], r: &mut [f64]) {
 fn multiply(m: &CsrMatrix, x: &[f64], y: &mut [f64]) {
     y.par_iter_mut()
         .enumerate()
-        .with_min_len(SMOOTHER_ROWS)
+        .with_min_len(ROW_GRAIN)
         .for_each(|(i, y)| *y = m.row_dot(i, x));
 }
 
@@ -737,7 +740,7 @@ fn multiply(m: &CsrMatrix, x: &[f64], y: &mut [f64]) {
 fn add_product(m: &CsrMatrix, x: &[f64], y: &mut [f64]) {
     y.par_iter_mut()
         .enumerate()
-        .with_min_len(SMOOTHER_ROWS)
+        .with_min_len(ROW_GRAIN)
         .for_each(|(i, y)| {
             let (cols, vals) = m.row(i);
             *y += sparse_dot(cols, vals, x);

@@ -36,7 +36,7 @@
 //! a fixed order, and the partition into blocks depends on the matrix alone.
 //!
 //! # Cost per iteration
-//! One sparse matrix-vector product fused with a dot product, one fused
+//! One sparse matrix-vector product followed by a dot product, one fused
 //! update pass (`x`, `r`, `|r|²`, and for Jacobi also `z` and `r·z`), one `p`
 //! update, and for IC(0) the two triangular solves plus one dot product
 //! (plus, reordered, a gather and a scatter). All work vectors live in
@@ -53,6 +53,13 @@ use crate::solver::settings::Preconditioner;
 /// the fused matrix-vector products are grouped). Changing it changes the
 /// rounding of the results, not their independence of the thread count.
 pub const REDUCTION_CHUNK: usize = 4096;
+
+/// Rows per parallel task of the matrix-vector products and the
+/// element-wise updates. Much smaller than [`REDUCTION_CHUNK`]: a system of
+/// 5,000–15,000 unknowns (a typical liquid stage) is two to four reduction
+/// chunks, which two threads cannot share evenly. The products carry no
+/// reduction, so the grain does not change a result.
+const ROW_GRAIN: usize = 256;
 
 /// An IC(0) pivot `d_i` not above this fraction of `a_ii` is replaced by
 /// `a_ii` (see [`Pcg::solve`]).
@@ -319,9 +326,9 @@ impl Pcg {
         match preconditioner {
             Preconditioner::Jacobi => {
                 self.z
-                    .par_chunks_mut(REDUCTION_CHUNK)
-                    .zip(self.r.par_chunks(REDUCTION_CHUNK))
-                    .zip(self.inv_diag.par_chunks(REDUCTION_CHUNK))
+                    .par_chunks_mut(ROW_GRAIN)
+                    .zip(self.r.par_chunks(ROW_GRAIN))
+                    .zip(self.inv_diag.par_chunks(ROW_GRAIN))
                     .for_each(|((z, r), d)| {
                         for ((z, r), d) in z.iter_mut().zip(r).zip(d) {
                             *z = r * d;
@@ -863,39 +870,31 @@ fn dot(a: &[f64], b: &[f64], partials: &mut [[f64; 2]]) -> f64 {
 
 /// `r = b - A x`; returns `|r|²`.
 fn residual(a: &CsrMatrix, b: &[f64], x: &[f64], r: &mut [f64], partials: &mut [[f64; 2]]) -> f64 {
-    r.par_chunks_mut(REDUCTION_CHUNK)
-        .zip(b.par_chunks(REDUCTION_CHUNK))
-        .zip(partials.par_iter_mut())
+    r.par_iter_mut()
         .enumerate()
-        .for_each(|(c, ((r, b), part))| {
-            let r0 = c * REDUCTION_CHUNK;
-            let mut acc = 0.0;
-            for (k, (ri, bi)) in r.iter_mut().zip(b).enumerate() {
-                let v = bi - a.row_dot(r0 + k, x);
-                *ri = v;
-                acc += v * v;
-            }
-            part[0] = acc;
-        });
-    sum0(partials)
+        .with_min_len(ROW_GRAIN)
+        .for_each(|(i, r)| *r = b[i] - a.row_dot(i, x));
+    in_order_dot(r, r, partials)
 }
 
 /// `q = A p`; returns `p · q`.
 fn mul_dot(a: &CsrMatrix, p: &[f64], q: &mut [f64], partials: &mut [[f64; 2]]) -> f64 {
-    q.par_chunks_mut(REDUCTION_CHUNK)
-        .zip(p.par_chunks(REDUCTION_CHUNK))
-        .zip(partials.par_iter_mut())
+    q.par_iter_mut()
         .enumerate()
-        .for_each(|(c, ((q, pc), part))| {
-            let r0 = c * REDUCTION_CHUNK;
-            let mut acc = 0.0;
-            for (k, (qi, pi)) in q.iter_mut().zip(pc).enumerate() {
-                let v = a.row_dot(r0 + k, p);
-                *qi = v;
-                acc += pi * v;
-            }
-            part[0] = acc;
-        });
+        .with_min_len(ROW_GRAIN)
+        .for_each(|(i, q)| *q = a.row_dot(i, p));
+    in_order_dot(p, q, partials)
+}
+
+/// `a · b` with one accumulator per chunk, added element by element in
+/// order (the rounding of the fused product-and-sum loops these passes
+/// once were, kept so that a solve gives the same bits as before).
+fn in_order_dot(a: &[f64], b: &[f64], partials: &mut [[f64; 2]]) -> f64 {
+    partials
+        .par_iter_mut()
+        .zip(a.par_chunks(REDUCTION_CHUNK))
+        .zip(b.par_chunks(REDUCTION_CHUNK))
+        .for_each(|((p, a), b)| p[0] = a.iter().zip(b).fold(0.0, |acc, (x, y)| acc + x * y));
     sum0(partials)
 }
 
@@ -963,8 +962,8 @@ fn update_jacobi(
 
 /// `p = z + β p`.
 fn update_direction(p: &mut [f64], z: &[f64], beta: f64) {
-    p.par_chunks_mut(REDUCTION_CHUNK)
-        .zip(z.par_chunks(REDUCTION_CHUNK))
+    p.par_chunks_mut(ROW_GRAIN)
+        .zip(z.par_chunks(ROW_GRAIN))
         .for_each(|(p, z)| {
             for (p, z) in p.iter_mut().zip(z) {
                 *p = z + beta * *p;

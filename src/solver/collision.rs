@@ -30,7 +30,7 @@ pub(super) fn apply(s: &mut Solver, dt: f64) {
             return;
         }
         let ri = p.position[i];
-        for &j in neighbours.of(i) {
+        for &j in neighbours.near(i) {
             let j = j as usize;
             let d = p.position[j] - ri;
             let d2 = d.norm_squared();

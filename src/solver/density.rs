@@ -38,7 +38,7 @@ pub(super) fn number_density(s: &mut Solver) {
             (*n, *count) = if p.kind[i] == Kind::Dummy {
                 (0.0, 0)
             } else {
-                density_and_count(&p.position, neighbours.of(i), i, re, counts)
+                density_and_count(&p.position, neighbours.near(i), i, re, counts)
             };
         });
 }
@@ -84,7 +84,7 @@ pub(super) fn free_surface(s: &mut Solver) {
             {
                 *d = pocket;
             } else if p.kind[i] == Kind::Liquid
-                && neighbours.of(i).iter().any(|&j| {
+                && neighbours.near(i).iter().any(|&j| {
                     reacting[j as usize]
                         && (p.position[j as usize] - p.position[i]).norm_squared() < re * re
                 })

@@ -38,7 +38,7 @@ pub(super) fn liquid_correction(s: &mut Solver, dt: f64) {
             return;
         }
         let ri = p.position[i];
-        for &j in neighbours.of(i) {
+        for &j in neighbours.near(i) {
             let j = j as usize;
             if takes_part(j) && (p.position[j] - ri).norm_squared() < re * re {
                 *m = m.min(p.pressure[j]);
@@ -59,7 +59,7 @@ pub(super) fn liquid_correction(s: &mut Solver, dt: f64) {
         }
         let ri = p.position[i];
         let mut gradient = Vec2::zeros();
-        for &j in neighbours.of(i) {
+        for &j in neighbours.near(i) {
             let j = j as usize;
             if !takes_part(j) {
                 continue;

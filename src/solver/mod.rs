@@ -30,7 +30,8 @@ use rayon::prelude::*;
 use settings::{Physics, SolverSettings, TwoPhaseSettings};
 use std::time::{Duration, Instant};
 
-/// Extra search radius beyond the Laplacian radius, in l0: the neighbour list
+/// Extra search radius beyond the Laplacian radius (and, for the near
+/// sub-list, the number-density radius), in l0: the neighbour list
 /// is built once per step at `r^n` and reused at `r*`, so it must cover the
 /// relative displacement within a step (at most `2 C l0` with Courant number
 /// `C ≤ 0.25`; more for a few particles pushed hard by the correction).
@@ -272,20 +273,22 @@ impl Solver {
 
         let t = Instant::now();
         let surface_tension = self.physics.surface_tension > 0.0;
-        let reach = if surface_tension {
-            self.settings
-                .re_laplacian
-                .max(self.physics.surface_tension_radius)
-        } else {
-            self.settings.re_laplacian
-        };
+        // The search reaches every radius a pass uses; the near sub-list the
+        // number-density radius, which most passes stop at.
+        let mut reach = self.settings.re_laplacian.max(self.settings.re_density);
+        if surface_tension {
+            reach = reach.max(self.physics.surface_tension_radius);
+        }
         let radius = (reach + SEARCH_SKIN_L0) * self.spacing;
-        self.neighbours.build(&self.particles.position, radius);
+        let near_radius = (self.settings.re_density + SEARCH_SKIN_L0) * self.spacing;
+        self.neighbours
+            .build_with_near(&self.particles.position, radius, near_radius);
         if renumber::due(self) {
             let list = std::mem::take(&mut self.neighbours);
             renumber::by_cell(self, &list);
             self.neighbours = list;
-            self.neighbours.build(&self.particles.position, radius);
+            self.neighbours
+                .build_with_near(&self.particles.position, radius, near_radius);
         }
         let t = self.lap(t, |s| &mut s.neighbours);
 

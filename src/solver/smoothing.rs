@@ -31,7 +31,7 @@ pub(super) fn apply(s: &mut Solver) {
             return;
         }
         let (ri, ui) = (p.position[i], p.velocity[i]);
-        for &j in neighbours.of(i) {
+        for &j in neighbours.near(i) {
             let j = j as usize;
             if p.kind[j] == phase {
                 let w = weight((p.position[j] - ri).norm(), re);

@@ -145,7 +145,7 @@ fn estimate(s: &Solver, out: &mut Scratch) {
             if p.kind[i] != Kind::Liquid {
                 return;
             }
-            let (n, count) = density_and_count(&p.position, neighbours.of(i), i, re, counts);
+            let (n, count) = density_and_count(&p.position, neighbours.near(i), i, re, counts);
             if !settings.on_free_surface(n, count, lattice) {
                 return;
             }
@@ -254,7 +254,7 @@ fn jump_force(s: &mut Solver, scratch: &Scratch) {
             // subtracted once it is known.
             let (mut weighted, mut plain) = (Vec2::zeros(), Vec2::zeros());
             let mut reference = capillary(i);
-            for &j in neighbours.of(i) {
+            for &j in neighbours.near(i) {
                 let j = j as usize;
                 if !takes_part(j) {
                     continue;

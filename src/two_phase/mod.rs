@@ -168,7 +168,7 @@ impl GasPhase {
     ) -> Option<f64> {
         let (kind, pos) = (&particles.kind, &particles.position);
         neighbours
-            .of(i)
+            .near(i)
             .iter()
             .map(|&j| j as usize)
             .filter(|&j| {
@@ -325,13 +325,13 @@ impl GasPhase {
             };
             // The smallest pressure around i keeps every pair term repulsive.
             let floor = neighbours
-                .of(i)
+                .near(i)
                 .iter()
                 .map(|&j| j as usize)
                 .filter(|&j| takes_part(j))
                 .fold(p[i], |m, j| m.min(p[j]));
             let mut gradient = Vec2::zeros();
-            for &j in neighbours.of(i) {
+            for &j in neighbours.near(i) {
                 let j = j as usize;
                 if !takes_part(j) {
                     continue;
@@ -381,7 +381,8 @@ impl GasBodies {
     /// the sealed ones (bubbles and pockets, a few particles) are then
     /// walked, by a search (a stack) from their first particle, so that the
     /// mean adds its terms in an order that depends on nothing but the
-    /// particles.
+    /// particles. Gas particles closer than `re` are linked, so
+    /// `neighbours.near` must reach `re`.
     fn measure(
         &mut self,
         particles: &Particles,
@@ -398,7 +399,7 @@ impl GasBodies {
         self.open.run(
             n,
             |i| kind[i] == Kind::Gas && role[i] != PressureRole::Unknown,
-            |i| neighbours.of(i),
+            |i| neighbours.near(i),
             linked,
         );
         sealed_pressure.par_iter_mut().for_each(|p| *p = f64::NAN);
@@ -415,7 +416,7 @@ impl GasBodies {
             while let Some(i) = self.queue.pop() {
                 let i = i as usize;
                 self.members.push(i as u32);
-                for &j in neighbours.of(i) {
+                for &j in neighbours.near(i) {
                     let j = j as usize;
                     if !self.visited[j] && linked(i, j) {
                         self.visited[j] = true;

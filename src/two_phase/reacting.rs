@@ -62,7 +62,7 @@ impl ReactingGasRule {
     ) -> ReactingTests {
         let (mut standard, mut count) = (0.0, 0usize);
         let ri = position[i];
-        for &j in neighbours.of(i) {
+        for &j in neighbours.near(i) {
             let j = j as usize;
             if kind[j] != Kind::Liquid && !reacting[j] {
                 continue;
@@ -96,7 +96,7 @@ impl ReactingGasRule {
 
 /// Marks the reacting gas particles in `reacting` (resized to the particle
 /// count; false for every non-gas particle). `scratch` is reused between
-/// calls. `neighbours` must cover the rule's radius. Returns the number of
+/// calls. `neighbours.near` must cover the rule's radius. Returns the number of
 /// sweeps until nothing changed (at least 1).
 pub fn mark_reacting_gas(
     rule: &ReactingGasRule,

@@ -509,19 +509,12 @@ impl<'a> Out<'a> {
     /// Splits off the first `particles` particles, whose entries are the
     /// first `entries`.
     fn split(self, particles: usize, entries: usize) -> (Out<'a>, Out<'a>) {
+        // The near arrays are either as long as the others or empty.
         let (indices, indices_hi) = self.indices.split_at_mut(entries);
-        let near = if self.near_indices.is_empty() {
-            0
-        } else {
-            entries
-        };
-        let (near_indices, near_indices_hi) = self.near_indices.split_at_mut(near);
-        let split_len = if self.near_len.is_empty() {
-            0
-        } else {
-            particles
-        };
-        let (near_len, near_len_hi) = self.near_len.split_at_mut(split_len);
+        let near_entries = entries.min(self.near_indices.len());
+        let (near_indices, near_indices_hi) = self.near_indices.split_at_mut(near_entries);
+        let near_particles = particles.min(self.near_len.len());
+        let (near_len, near_len_hi) = self.near_len.split_at_mut(near_particles);
         (
             Out {
                 indices,

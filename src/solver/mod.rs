@@ -281,15 +281,15 @@ impl Solver {
         }
         let radius = (reach + SEARCH_SKIN_L0) * self.spacing;
         let near_radius = (self.settings.re_density + SEARCH_SKIN_L0) * self.spacing;
-        self.neighbours
-            .build_with_near(&self.particles.position, radius, near_radius);
         if renumber::due(self) {
+            // Only the list's cell order is used, so no near list yet.
+            self.neighbours.build(&self.particles.position, radius);
             let list = std::mem::take(&mut self.neighbours);
             renumber::by_cell(self, &list);
             self.neighbours = list;
-            self.neighbours
-                .build_with_near(&self.particles.position, radius, near_radius);
         }
+        self.neighbours
+            .build_with_near(&self.particles.position, radius, near_radius);
         let t = self.lap(t, |s| &mut s.neighbours);
 
         if surface_tension {

@@ -9,8 +9,8 @@
 //! two-phase are compared at equal particle count, not equal spacing. Each
 //! solver first runs [`WARM_UP`] steps, so the flow, not the initial lattice,
 //! is measured. One iteration is one `Solver::step`; the throughput is in
-//! particle-steps per second. Everything runs on two threads; at 3·10^4 the
-//! step is also timed on one thread (a local rayon pool each).
+//! particle-steps per second. Everything runs on two threads (a local rayon
+//! pool).
 //!
 //! Every case runs with two preconditioners of the pressure solves: the
 //! default, IC(0) reordered for two threads (`ic0`), and smoothed-aggregation
@@ -19,23 +19,37 @@
 //! After each case the wall time of the measured steps is printed by pass
 //! (ms per step) with the mean CG iterations of both stages.
 //!
+//! The group `threads` ([`thread_rounds`]) compares one thread with two at
+//! 3·10^4 particles: the same steps from the same saved state, timed on one
+//! thread, on two, and as two one-thread copies at once, in rotation, round
+//! after round, so that all three see the machine in the same condition.
+//!
 //! A last group, `order`, times the two-phase 3·10^4 case in four particle
 //! orders (see [`particle_order`]), and the two-phase 10^4 case from a mixed
 //! state at t = 0.3 s without and with renumbering ([`mixed_flow_order`]).
 //!
 //! Run: `cargo bench --bench step` (about ten minutes on two cores); one
 //! preconditioner: `cargo bench --bench step -- multigrid`; one case:
-//! `cargo bench --bench step -- multigrid/two_phase/3e4`.
+//! `cargo bench --bench step -- multigrid/two_phase/3e4`; the thread rounds
+//! alone: `cargo bench --bench step -- threads`.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use mps::scene::Scene;
 use mps::solver::settings::Preconditioner;
 use mps::solver::{Solver, StageTimes};
 use std::path::Path;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// Steps run before measuring.
 const WARM_UP: usize = 20;
+
+/// Rounds of [`thread_rounds`]; each times one thread, two threads and two
+/// one-thread copies at once.
+const ROUNDS: usize = 7;
+/// Steps run untimed after restoring the saved state (the first steps
+/// after a restore allocate their buffers) and steps then timed.
+const ROUND_SETTLE: usize = 2;
+const ROUND_STEPS: usize = 8;
 
 #[derive(Clone, Copy, PartialEq)]
 enum Phases {
@@ -155,20 +169,7 @@ fn step(c: &mut Criterion) {
         .warm_up_time(Duration::from_millis(500))
         .measurement_time(Duration::from_secs(3));
     let two = pool(2);
-    let one = pool(1);
-    // Criterion's own filter (the first free argument) would skip a case
-    // only after its solver was built and warmed up: skip it before.
-    let filter = std::env::args().skip(1).find(|a| !a.starts_with('-'));
-    let wanted = |case: &str| {
-        filter
-            .as_deref()
-            .is_none_or(|f| case.contains(f) || f.contains(case))
-    };
-    let preconditioners = [
-        ("ic0", Preconditioner::ParallelIncompleteCholesky),
-        ("multigrid", Preconditioner::Multigrid),
-    ];
-    for (name, preconditioner) in preconditioners {
+    for (name, preconditioner) in PRECONDITIONERS {
         for phases in [Phases::Single, Phases::Two] {
             for (label, target) in [("1e4", 10_000), ("3e4", 30_000), ("1e5", 100_000)] {
                 let case = format!("{name}/{}/{label}", phases.label());
@@ -188,18 +189,196 @@ fn step(c: &mut Criterion) {
                     spacing * 1e3,
                     solver.particles.len()
                 );
-                let mut pools = vec![("threads2", &two)];
-                if target == 30_000 {
-                    pools.push(("threads1", &one));
-                }
-                for (threads, pool) in pools {
-                    time_steps(&mut group, &format!("{case}/{threads}"), pool, &mut solver);
-                }
+                time_steps(&mut group, &case, &two, &mut solver);
             }
         }
     }
-    particle_order(&mut group, &two, &wanted);
+    particle_order(&mut group, &two);
     group.finish();
+}
+
+const PRECONDITIONERS: [(&str, Preconditioner); 2] = [
+    ("ic0", Preconditioner::ParallelIncompleteCholesky),
+    ("multigrid", Preconditioner::Multigrid),
+];
+
+/// Whether the command line asks for `case`. Criterion's own filter (the
+/// first free argument) would skip a case only after its solver was built
+/// and warmed up: the bench skips it before.
+fn wanted(case: &str) -> bool {
+    let filter = std::env::args().skip(1).find(|a| !a.starts_with('-'));
+    filter
+        .as_deref()
+        .is_none_or(|f| case.contains(f) || f.contains(case))
+}
+
+/// One thread against two at 3·10^4 particles, for both preconditioners
+/// and both scenes. The solver is warmed up and saved once; each round
+/// restores that state three times and runs the same steps on one thread,
+/// on two, and as two copies on one thread each at once, rotating which
+/// goes first. Printed per case: the medians of the
+/// ms per step on one and two threads, the median of the rounds' ratios
+/// and their range, and the CPU time the hypervisor took (steal, from
+/// `/proc/stat`, all cores) while the two-thread steps ran, the two
+/// copies' throughput against one thread's (how much they slow each other
+/// through shared cache, memory and host bounds what two threads on one
+/// copy can gain, whatever the code), and the ratio by pass.
+fn thread_rounds(_: &mut Criterion) {
+    let (one, one_more, two) = (pool(1), pool(1), pool(2));
+    for (name, preconditioner) in PRECONDITIONERS {
+        for phases in [Phases::Single, Phases::Two] {
+            let case = format!("threads/{name}/{}/3e4", phases.label());
+            if !wanted(&case) {
+                continue;
+            }
+            let spacing = spacing_for(phases, 30_000);
+            let scene = scene(phases, spacing);
+            let mut solver = Solver::from_scene(&scene).expect("bench solver");
+            solver.settings.preconditioner = preconditioner;
+            two.install(|| {
+                for _ in 0..WARM_UP {
+                    solver.step().expect("warm-up step");
+                }
+            });
+            let dir =
+                std::env::temp_dir().join(format!("mps-bench-threads-{}", std::process::id()));
+            std::fs::create_dir_all(&dir).expect("bench temp folder");
+            let path = dir.join("warm.checkpoint");
+            mps::checkpoint::save(&path, &solver, &scene, None).expect("save the warm state");
+            let saved = std::fs::read(&path).expect("read the warm state");
+            std::fs::remove_dir_all(&dir).ok();
+
+            let restore = || {
+                mps::checkpoint::decode(&saved, &path)
+                    .expect("restore the warm state")
+                    .solver
+            };
+            let (mut one_ms, mut two_ms, mut pair_ms) = (vec![], vec![], vec![]);
+            let (mut ratios, mut ceilings, mut steal) = (vec![], vec![], vec![]);
+            let mut passes = [StageTimes::default(); 3];
+            for round in 0..ROUNDS {
+                // Rotate which measurement goes first.
+                let (mut one_step, mut two_step, mut pair_step) = (0.0, 0.0, 0.0);
+                for k in 0..3 {
+                    match (round + k) % 3 {
+                        0 => {
+                            let (ms, times) = timed_steps(&one, restore());
+                            one_step = ms;
+                            add_times(&mut passes[1], &times);
+                        }
+                        1 => {
+                            let ticks = cpu_ticks();
+                            let (ms, times) = timed_steps(&two, restore());
+                            if let (Some(a), Some(b)) = (ticks, cpu_ticks()) {
+                                steal.push(100.0 * (b.0 - a.0) as f64 / (b.1 - a.1).max(1) as f64);
+                            }
+                            two_step = ms;
+                            add_times(&mut passes[2], &times);
+                        }
+                        _ => {
+                            let (first, second) = (restore(), restore());
+                            let (a, b) = std::thread::scope(|scope| {
+                                let other = scope.spawn(|| timed_steps(&one_more, second).0);
+                                let mine = timed_steps(&one, first).0;
+                                (mine, other.join().expect("second copy"))
+                            });
+                            pair_step = 0.5 * (a + b);
+                        }
+                    }
+                }
+                one_ms.push(one_step);
+                two_ms.push(two_step);
+                pair_ms.push(pair_step);
+                ratios.push(one_step / two_step);
+                ceilings.push(2.0 * one_step / pair_step);
+            }
+            let steal = if steal.is_empty() {
+                "steal not measured".to_string()
+            } else {
+                format!("steal {:.1} % (median)", median(&mut steal))
+            };
+            let (low, high) = ratios
+                .iter()
+                .fold((f64::INFINITY, 0.0_f64), |(l, h), &r| (l.min(r), h.max(r)));
+            println!(
+                "{case}: {} particles, {ROUNDS} rounds of {ROUND_STEPS} steps: 1 thread {:.1} ms, 2 threads {:.1} ms per step (medians); ratio {:.2}x (median of rounds, range {low:.2}-{high:.2}); two 1-thread copies at once {:.1} ms per step each, so the machine's two-core throughput is {:.2}x one (median); {steal}",
+                solver.particles.len(),
+                median(&mut one_ms),
+                median(&mut two_ms),
+                median(&mut ratios),
+                median(&mut pair_ms),
+                median(&mut ceilings),
+            );
+            let [_, one, two] = passes;
+            let ratio = |a: Duration, b: Duration| a.as_secs_f64() / b.as_secs_f64().max(1e-12);
+            println!(
+                "{case}: 1 -> 2 threads by pass, all rounds: neighbours {:.2}x, explicit {:.2}x, density {:.2}x, assembly {:.2}x, solve {:.2}x, gas stage {:.2}x, correction {:.2}x",
+                ratio(one.neighbours, two.neighbours),
+                ratio(one.explicit, two.explicit),
+                ratio(one.density, two.density),
+                ratio(one.assembly, two.assembly),
+                ratio(one.solve, two.solve),
+                ratio(one.gas_stage, two.gas_stage),
+                ratio(one.correction, two.correction),
+            );
+        }
+    }
+}
+
+/// Runs [`ROUND_SETTLE`] steps of `solver` on `pool`, then times
+/// [`ROUND_STEPS`]: ms per step and the solver's times of those steps.
+fn timed_steps(pool: &rayon::ThreadPool, mut solver: Solver) -> (f64, StageTimes) {
+    pool.install(|| {
+        for _ in 0..ROUND_SETTLE {
+            solver.step().expect("settling step");
+        }
+    });
+    solver.times = StageTimes::default();
+    let start = Instant::now();
+    pool.install(|| {
+        for _ in 0..ROUND_STEPS {
+            solver.step().expect("timed step");
+        }
+    });
+    let ms = start.elapsed().as_secs_f64() * 1e3 / ROUND_STEPS as f64;
+    (ms, solver.times)
+}
+
+fn add_times(sum: &mut StageTimes, t: &StageTimes) {
+    sum.neighbours += t.neighbours;
+    sum.explicit += t.explicit;
+    sum.density += t.density;
+    sum.assembly += t.assembly;
+    sum.solve += t.solve;
+    sum.gas_stage += t.gas_stage;
+    sum.correction += t.correction;
+    sum.steps += t.steps;
+}
+
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        0.5 * (values[n / 2 - 1] + values[n / 2])
+    }
+}
+
+/// Steal and total CPU ticks of all cores so far (the `cpu` line of
+/// `/proc/stat`); `None` where there is no such file.
+fn cpu_ticks() -> Option<(u64, u64)> {
+    let stat = std::fs::read_to_string("/proc/stat").ok()?;
+    let fields: Vec<u64> = stat
+        .lines()
+        .next()?
+        .split_whitespace()
+        .skip(1)
+        .take(8)
+        .map(|f| f.parse().ok())
+        .collect::<Option<_>>()?;
+    // user nice system idle iowait irq softirq steal
+    (fields.len() == 8).then(|| (fields[7], fields.iter().sum()))
 }
 
 /// Times `solver.step()` on `pool` as the benchmark `id` (throughput in
@@ -233,7 +412,6 @@ fn time_steps(
 fn particle_order(
     group: &mut criterion::BenchmarkGroup<criterion::measurement::WallTime>,
     pool: &rayon::ThreadPool,
-    wanted: &dyn Fn(&str) -> bool,
 ) {
     let spacing = spacing_for(Phases::Two, 30_000);
     let variants = [
@@ -260,7 +438,7 @@ fn particle_order(
         });
         time_steps(group, &id, pool, &mut solver);
     }
-    mixed_flow_order(group, pool, wanted);
+    mixed_flow_order(group, pool);
 }
 
 /// The two-phase 10^4 case with multigrid on two threads, run to
@@ -270,7 +448,6 @@ fn particle_order(
 fn mixed_flow_order(
     group: &mut criterion::BenchmarkGroup<criterion::measurement::WallTime>,
     pool: &rayon::ThreadPool,
-    wanted: &dyn Fn(&str) -> bool,
 ) {
     let labels = [("mixed", 0), ("mixed_renumbered", 1)];
     if !labels
@@ -331,5 +508,5 @@ fn shuffle(particles: &mut mps::particles::Particles) {
     p.id = order.iter().map(|&k| p.id[k]).collect();
 }
 
-criterion_group!(benches, step);
+criterion_group!(benches, step, thread_rounds);
 criterion_main!(benches);

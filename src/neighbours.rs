@@ -299,9 +299,13 @@ impl NeighbourList {
 
         self.offsets.clear();
         self.offsets.resize(n + 1, 0);
-        self.indices.clear();
+        // `indices` and `near_indices` keep their old contents: the fill
+        // pass writes every entry that is read, and zeroing 16 MB at 3·10^4
+        // particles was a serial 1.7 ms of each build.
         self.near_radius = near_radius;
-        self.near_indices.clear();
+        if near_radius.is_none() {
+            self.near_indices.clear();
+        }
         self.near_len.clear();
         if near_radius.is_some() {
             self.near_len.resize(n, 0);
@@ -311,6 +315,8 @@ impl NeighbourList {
         self.sorted.clear();
         self.cell_start.clear();
         if n == 0 {
+            self.indices.clear();
+            self.near_indices.clear();
             self.grid = Grid::default();
             return;
         }

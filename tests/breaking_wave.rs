@@ -9,7 +9,7 @@
 //! costs half as much. `tools/breaking_wave.py` reads the same figures off
 //! a full run (README, "Breaking wave").
 //!
-//! The run is `#[ignore]`d: it takes about 10 minutes on the 2-core machine,
+//! The run is `#[ignore]`d: it takes about 7 minutes on the 2-core machine,
 //! which would double the suite, and it fails today on the period (0.750 s,
 //! 3.5 % short; the height is 2.07 cm, +5.6 %). Run it with
 //! `cargo test --release --test breaking_wave -- --ignored --nocapture`.
@@ -44,7 +44,7 @@ fn water_only() -> Scene {
 }
 
 #[test]
-#[ignore = "10 minutes on 2 cores, and the period is 3.5 % short today (README, Breaking wave)"]
+#[ignore = "7 minutes on 2 cores, and the period is 3.5 % short today (README, Breaking wave)"]
 fn the_paddle_makes_the_incident_wave_of_the_seed() {
     let scene = water_only();
     let motion = scene.walls.iter().find_map(|w| w.motion.as_ref()).unwrap();

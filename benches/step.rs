@@ -179,11 +179,7 @@ fn step(c: &mut Criterion) {
                 let spacing = spacing_for(phases, target);
                 let mut solver = Solver::from_scene(&scene(phases, spacing)).expect("bench solver");
                 solver.settings.preconditioner = preconditioner;
-                two.install(|| {
-                    for _ in 0..WARM_UP {
-                        solver.step().expect("warm-up step");
-                    }
-                });
+                warm_up(&two, &mut solver);
                 println!(
                     "{case}: l0 = {:.2} mm, {} particles",
                     spacing * 1e3,
@@ -235,24 +231,9 @@ fn thread_rounds(_: &mut Criterion) {
             let scene = scene(phases, spacing);
             let mut solver = Solver::from_scene(&scene).expect("bench solver");
             solver.settings.preconditioner = preconditioner;
-            two.install(|| {
-                for _ in 0..WARM_UP {
-                    solver.step().expect("warm-up step");
-                }
-            });
-            let dir =
-                std::env::temp_dir().join(format!("mps-bench-threads-{}", std::process::id()));
-            std::fs::create_dir_all(&dir).expect("bench temp folder");
-            let path = dir.join("warm.checkpoint");
-            mps::checkpoint::save(&path, &solver, &scene, None).expect("save the warm state");
-            let saved = std::fs::read(&path).expect("read the warm state");
-            std::fs::remove_dir_all(&dir).ok();
-
-            let restore = || {
-                mps::checkpoint::decode(&saved, &path)
-                    .expect("restore the warm state")
-                    .solver
-            };
+            warm_up(&two, &mut solver);
+            let saved = SavedState::of(&solver, &scene);
+            let restore = || saved.restore();
             let (mut one_ms, mut two_ms, mut pair_ms) = (vec![], vec![], vec![]);
             let (mut ratios, mut ceilings, mut steal) = (vec![], vec![], vec![]);
             let mut passes = [StageTimes::default(); 3];
@@ -262,13 +243,13 @@ fn thread_rounds(_: &mut Criterion) {
                 for k in 0..3 {
                     match (round + k) % 3 {
                         0 => {
-                            let (ms, times) = timed_steps(&one, restore());
+                            let (ms, times) = settle_then_time(&one, restore());
                             one_step = ms;
                             add_times(&mut passes[1], &times);
                         }
                         1 => {
                             let ticks = cpu_ticks();
-                            let (ms, times) = timed_steps(&two, restore());
+                            let (ms, times) = settle_then_time(&two, restore());
                             if let (Some(a), Some(b)) = (ticks, cpu_ticks()) {
                                 steal.push(100.0 * (b.0 - a.0) as f64 / (b.1 - a.1).max(1) as f64);
                             }
@@ -278,8 +259,8 @@ fn thread_rounds(_: &mut Criterion) {
                         _ => {
                             let (first, second) = (restore(), restore());
                             let (a, b) = std::thread::scope(|scope| {
-                                let other = scope.spawn(|| timed_steps(&one_more, second).0);
-                                let mine = timed_steps(&one, first).0;
+                                let other = scope.spawn(|| settle_then_time(&one_more, second).0);
+                                let mine = settle_then_time(&one, first).0;
                                 (mine, other.join().expect("second copy"))
                             });
                             pair_step = 0.5 * (a + b);
@@ -325,9 +306,42 @@ fn thread_rounds(_: &mut Criterion) {
     }
 }
 
+/// Runs [`WARM_UP`] steps of `solver` on `pool`.
+fn warm_up(pool: &rayon::ThreadPool, solver: &mut Solver) {
+    pool.install(|| {
+        for _ in 0..WARM_UP {
+            solver.step().expect("warm-up step");
+        }
+    });
+}
+
+/// A solver's state as checkpoint bytes, to start several runs from.
+struct SavedState {
+    bytes: Vec<u8>,
+    /// Where the bytes were written (a temporary folder, gone since);
+    /// names them in errors.
+    path: std::path::PathBuf,
+}
+
+impl SavedState {
+    fn of(solver: &Solver, scene: &Scene) -> SavedState {
+        let dir = tempfile::tempdir().expect("bench temp folder");
+        let path = dir.path().join("bench.checkpoint");
+        mps::checkpoint::save(&path, solver, scene, None).expect("save the bench state");
+        let bytes = std::fs::read(&path).expect("read the bench state");
+        SavedState { bytes, path }
+    }
+
+    fn restore(&self) -> Solver {
+        mps::checkpoint::decode(&self.bytes, &self.path)
+            .expect("restore the bench state")
+            .solver
+    }
+}
+
 /// Runs [`ROUND_SETTLE`] steps of `solver` on `pool`, then times
 /// [`ROUND_STEPS`]: ms per step and the solver's times of those steps.
-fn timed_steps(pool: &rayon::ThreadPool, mut solver: Solver) -> (f64, StageTimes) {
+fn settle_then_time(pool: &rayon::ThreadPool, mut solver: Solver) -> (f64, StageTimes) {
     pool.install(|| {
         for _ in 0..ROUND_SETTLE {
             solver.step().expect("settling step");
@@ -431,11 +445,7 @@ fn particle_order(
         if shuffled {
             shuffle(&mut solver.particles);
         }
-        pool.install(|| {
-            for _ in 0..WARM_UP {
-                solver.step().expect("warm-up step");
-            }
-        });
+        warm_up(pool, &mut solver);
         time_steps(group, &id, pool, &mut solver);
     }
     mixed_flow_order(group, pool);
@@ -465,16 +475,13 @@ fn mixed_flow_order(
             solver.step().expect("step to the mixed state");
         }
     });
-    let dir = std::env::temp_dir().join(format!("mps-bench-order-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("bench temp folder");
-    let path = dir.join("mixed.checkpoint");
-    mps::checkpoint::save(&path, &solver, &scene, None).expect("save the mixed state");
+    let saved = SavedState::of(&solver, &scene);
     for (label, interval) in labels {
         let id = format!("order/two_phase/1e4/{label}");
         if !wanted(&id) {
             continue;
         }
-        let mut solver = mps::checkpoint::load(&path).expect("load").solver;
+        let mut solver = saved.restore();
         // Renumber once, at the first step (interval 1), then keep that
         // order for the timed steps.
         solver.settings.reorder_interval = interval;
@@ -484,7 +491,6 @@ fn mixed_flow_order(
         }
         time_steps(group, &id, pool, &mut solver);
     }
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 /// Puts the particles of a solver at rest in a fixed pseudo-random order

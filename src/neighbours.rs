@@ -303,12 +303,10 @@ impl NeighbourList {
         // pass writes every entry that is read, and zeroing 16 MB at 3·10^4
         // particles was a serial 1.7 ms of each build.
         self.near_radius = near_radius;
-        if near_radius.is_none() {
-            self.near_indices.clear();
-        }
         self.near_len.clear();
-        if near_radius.is_some() {
-            self.near_len.resize(n, 0);
+        match near_radius {
+            Some(_) => self.near_len.resize(n, 0),
+            None => self.near_indices.clear(),
         }
         self.cell_of.clear();
         self.order.clear();

@@ -146,13 +146,14 @@ fn report(id: &str, solver: &Solver, gas_iterations: u64) {
     let steps = t.steps.max(1) as f64;
     let ms = |d: Duration| d.as_secs_f64() * 1e3 / steps;
     println!(
-        "{id}: {} particles, {} steps: ms/step {:.1} = neighbours {:.1}, explicit {:.1}, density {:.1}, assembly {:.1}, solve {:.1}, gas stage {:.1}, correction {:.1}; CG iterations liquid {:.1}, gas {:.1}",
+        "{id}: {} particles, {} steps: ms/step {:.1} = neighbours {:.1}, explicit {:.1}, density {:.1}, pressure stages {:.1} (assembly {:.1}, solve {:.1}, gas stage {:.1}), correction {:.1}; CG iterations liquid {:.1}, gas {:.1}",
         solver.particles.len(),
         t.steps,
         ms(t.total()),
         ms(t.neighbours),
         ms(t.explicit),
         ms(t.density),
+        ms(t.pressure_stages),
         ms(t.assembly),
         ms(t.solve),
         ms(t.gas_stage),
@@ -293,10 +294,11 @@ fn thread_rounds(_: &mut Criterion) {
             let [_, one, two] = passes;
             let ratio = |a: Duration, b: Duration| a.as_secs_f64() / b.as_secs_f64().max(1e-12);
             println!(
-                "{case}: 1 -> 2 threads by pass, all rounds: neighbours {:.2}x, explicit {:.2}x, density {:.2}x, assembly {:.2}x, solve {:.2}x, gas stage {:.2}x, correction {:.2}x",
+                "{case}: 1 -> 2 threads by pass, all rounds: neighbours {:.2}x, explicit {:.2}x, density {:.2}x, pressure stages {:.2}x (assembly {:.2}x, solve {:.2}x, gas stage {:.2}x), correction {:.2}x",
                 ratio(one.neighbours, two.neighbours),
                 ratio(one.explicit, two.explicit),
                 ratio(one.density, two.density),
+                ratio(one.pressure_stages, two.pressure_stages),
                 ratio(one.assembly, two.assembly),
                 ratio(one.solve, two.solve),
                 ratio(one.gas_stage, two.gas_stage),
@@ -365,6 +367,7 @@ fn add_times(sum: &mut StageTimes, t: &StageTimes) {
     sum.assembly += t.assembly;
     sum.solve += t.solve;
     sum.gas_stage += t.gas_stage;
+    sum.pressure_stages += t.pressure_stages;
     sum.correction += t.correction;
     sum.steps += t.steps;
 }

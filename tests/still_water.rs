@@ -5,7 +5,8 @@
 //! the pressure at the bottom and mid-depth probes, averaged over
 //! 0.5 s ≤ t ≤ 1 s, is within 3 % of ρ g h (h: depth of the probe below the
 //! still-water level), and over that window no particle is faster than
-//! 2 % of √(g H). Both with the default preconditioner and with multigrid.
+//! 2 % of √(g H). Both with the default preconditioner (multigrid) and with
+//! the parallel IC(0).
 
 use mps::particles::Kind;
 use mps::scene::Scene;
@@ -20,8 +21,8 @@ fn still_water_keeps_hydrostatic_pressure_and_rest() {
 }
 
 #[test]
-fn still_water_keeps_hydrostatic_pressure_and_rest_with_multigrid() {
-    check(Some(Preconditioner::Multigrid));
+fn still_water_keeps_hydrostatic_pressure_and_rest_with_incomplete_cholesky() {
+    check(Some(Preconditioner::ParallelIncompleteCholesky));
 }
 
 /// The test, with the scene's preconditioner or the one given.

@@ -233,11 +233,19 @@ fn times(w: &mut Writer, t: &StageTimes) {
         solve,
         correction,
         gas_stage,
+        pressure_stages,
         steps,
         cg_iterations,
     } = *t;
     for d in [
-        neighbours, explicit, density, assembly, solve, correction, gas_stage,
+        neighbours,
+        explicit,
+        density,
+        assembly,
+        solve,
+        correction,
+        gas_stage,
+        pressure_stages,
     ] {
         w.u64(u64::try_from(d.as_nanos()).unwrap_or(u64::MAX));
     }
@@ -508,6 +516,7 @@ fn read_times(r: &mut Reader) -> Result<StageTimes> {
         solve: d()?,
         correction: d()?,
         gas_stage: d()?,
+        pressure_stages: d()?,
         steps: r.u64("stage times")?,
         cg_iterations: r.u64("stage times")?,
     })

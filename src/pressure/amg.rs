@@ -632,6 +632,23 @@ fn product(
                 block.row_end.push(end);
             }
         });
+    // Which rows a block holds changes from solve to solve (the flow moves,
+    // a renumbering reorders the particles). A block with less room than
+    // the largest block gets room for half as much again, so that a block
+    // outgrowing its own last size does not allocate in a steady-state step.
+    let largest = blocks[..count]
+        .iter()
+        .map(|b| b.col.len())
+        .max()
+        .unwrap_or(0);
+    for block in &mut blocks[..count] {
+        if block.col.capacity() < largest {
+            block.col.reserve(largest * 3 / 2 - block.col.len());
+        }
+        if block.val.capacity() < largest {
+            block.val.reserve(largest * 3 / 2 - block.val.len());
+        }
+    }
     for block in &mut blocks[count..] {
         block.col.clear();
         block.val.clear();

@@ -65,6 +65,14 @@ impl CsrMatrix {
             self.row_start[r] += self.row_start[r - 1];
         }
         let nnz = self.row_start[self.row_start.len() - 1];
+        // The count drifts from step to step; growing with a quarter to
+        // spare keeps a steady state from reallocating at every new high.
+        if nnz > self.col.capacity() {
+            self.col.reserve_exact(nnz + nnz / 4 - self.col.len());
+        }
+        if nnz > self.val.capacity() {
+            self.val.reserve_exact(nnz + nnz / 4 - self.val.len());
+        }
         self.col.resize(nnz, 0);
         self.val.resize(nnz, 0.0);
     }

@@ -3,8 +3,10 @@
 //! [`Solver::step`] reads like method.md §3: choose Δt; find neighbours; the
 //! explicit part (viscosity and gravity) gives `u*`, `r*`; the collision guard;
 //! the number density `n*` and the free surface; the pressure Poisson equation
-//! assembled and solved; the pressure-gradient correction. Each pass is timed,
-//! so a profile of the step comes for free ([`StageTimes`]).
+//! assembled and solved; the pressure-gradient correction. With a gas phase
+//! the gas stage's pressure (method.md §4) is solved at the same time as the
+//! liquid's: neither needs the other's result. Each pass is timed, so a
+//! profile of the step comes for free ([`StageTimes`]).
 
 mod collision;
 mod density;
@@ -21,6 +23,7 @@ pub use error::SolverError;
 use crate::kernel::Kernels;
 use crate::neighbours::NeighbourList;
 use crate::particles::{Kind, Particles, Vec2};
+use crate::pressure::pcg::CgOutcome;
 use crate::pressure::{PressureRole, PressureSystem};
 use crate::scene::{Aabb, FluidProperties, Scene, SceneError};
 use crate::two_phase::GasPhase;
@@ -48,6 +51,10 @@ pub struct StageTimes {
     pub correction: Duration,
     /// The gas stage: its density, roles, assembly and solve.
     pub gas_stage: Duration,
+    /// Wall time of the two pressure stages together: `assembly + solve +
+    /// gas_stage` when they run one after the other, less when the liquid
+    /// stage and the gas stage run at once on two threads.
+    pub pressure_stages: Duration,
     /// Steps and conjugate-gradient iterations counted over the same period.
     pub steps: u64,
     pub cg_iterations: u64,
@@ -55,13 +62,7 @@ pub struct StageTimes {
 
 impl StageTimes {
     pub fn total(&self) -> Duration {
-        self.neighbours
-            + self.explicit
-            + self.density
-            + self.assembly
-            + self.solve
-            + self.correction
-            + self.gas_stage
+        self.neighbours + self.explicit + self.density + self.pressure_stages + self.correction
     }
 }
 
@@ -323,40 +324,16 @@ impl Solver {
         density::free_surface(self);
         let t = self.lap(t, |s| &mut s.density);
 
-        let unknowns = self.pressure_system.assemble(
-            &self.particles,
-            &self.neighbours,
-            &self.number_density,
-            &self.kernels,
-            self.liquid.density,
-            dt,
-            &self.settings,
-        );
-        let t = self.lap(t, |s| &mut s.assembly);
-
-        let outcome = self
-            .pressure_system
-            .solve(&mut self.particles.pressure, &self.settings);
-        let mut t = self.lap(t, |s| &mut s.solve);
+        let (liquid, gas_outcome) = self.pressure_stages(dt);
+        let t = self.lap(t, |s| &mut s.pressure_stages);
+        let (unknowns, outcome) = liquid;
         if !outcome.converged {
             return Err(self.not_converged(outcome, "liquid"));
         }
-
-        let mut gas_outcome = None;
-        if let Some(gas) = self.gas.as_mut() {
-            let o = gas.solve_gas_stage(
-                &self.particles,
-                &self.neighbours,
-                &self.kernels,
-                dt,
-                &self.settings,
-                &self.domain,
-            );
-            t = self.lap(t, |s| &mut s.gas_stage);
-            if !o.converged {
-                return Err(self.not_converged(o, "gas"));
-            }
-            gas_outcome = Some(o);
+        if let Some(o) = gas_outcome
+            && !o.converged
+        {
+            return Err(self.not_converged(o, "gas"));
         }
 
         gradient::liquid_correction(self, dt);
@@ -392,6 +369,56 @@ impl Solver {
         };
         self.last_report = Some(report);
         Ok(report)
+    }
+
+    /// The pressure of both stages (method.md §4): the liquid stage's
+    /// assembly and solve, and the gas stage. Neither reads what the other
+    /// computes this step (the gas stage sees liquid as walls by position;
+    /// the liquid stage's Dirichlet values were set with the free surface),
+    /// so with a gas phase they run at once, on two threads when there are
+    /// two, and the stage times of [`StageTimes`] overlap. Returns the
+    /// liquid system's unknowns and outcome, and the gas stage's outcome.
+    fn pressure_stages(&mut self, dt: f64) -> ((usize, CgOutcome), Option<CgOutcome>) {
+        let mut pressure = std::mem::take(&mut self.particles.pressure);
+        let (particles, neighbours, kernels) = (&self.particles, &self.neighbours, &self.kernels);
+        let (settings, domain, density) = (&self.settings, &self.domain, self.liquid.density);
+        let system = &mut self.pressure_system;
+        let mut liquid_stage = || {
+            let start = Instant::now();
+            let unknowns = system.assemble(
+                particles,
+                neighbours,
+                &self.number_density,
+                kernels,
+                density,
+                dt,
+                settings,
+            );
+            let assembled = Instant::now();
+            let outcome = system.solve(&mut pressure, settings);
+            ((unknowns, outcome), assembled - start, assembled.elapsed())
+        };
+        let (liquid, gas) = match self.gas.as_mut() {
+            None => (liquid_stage(), None),
+            Some(gas) => {
+                let gas_stage = || {
+                    let start = Instant::now();
+                    let o =
+                        gas.solve_gas_stage(particles, neighbours, kernels, dt, settings, domain);
+                    (o, start.elapsed())
+                };
+                let (liquid, gas) = rayon::join(liquid_stage, gas_stage);
+                (liquid, Some(gas))
+            }
+        };
+        self.particles.pressure = pressure;
+        let (result, assembly, solve) = liquid;
+        self.times.assembly += assembly;
+        self.times.solve += solve;
+        if let Some((_, time)) = gas {
+            self.times.gas_stage += time;
+        }
+        (result, gas.map(|(o, _)| o))
     }
 
     fn not_converged(

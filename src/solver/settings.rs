@@ -23,7 +23,8 @@ pub struct SolverSettings {
     pub cg_tolerance: f64,
     /// Iteration limit of conjugate gradients; reaching it is a divergence.
     pub cg_max_iterations: usize,
-    /// Preconditioner of conjugate gradients.
+    /// Preconditioner of conjugate gradients; multigrid unless a scene
+    /// names another (README, "Numerical choices").
     pub preconditioner: Preconditioner,
     /// Courant number `C` in `Δt ≤ C l0 / max|u|`.
     pub courant: f64,
@@ -72,7 +73,7 @@ impl Default for SolverSettings {
             surface_count_beta: 0.0,
             cg_tolerance: 1e-8,
             cg_max_iterations: 2000,
-            preconditioner: Preconditioner::ParallelIncompleteCholesky,
+            preconditioner: Preconditioner::Multigrid,
             courant: 0.2,
             dt_max: 5e-4,
             dt_min: 1e-8,

@@ -12,7 +12,7 @@ use std::path::Path;
 /// The CSV header; one row per run follows.
 pub const CSV_HEADER: &str = "case,variant,l0_m,particles,steps,wall_s,particle_steps_per_s,\
 error,signed_error,bound,status,neighbours_s,explicit_s,density_s,assembly_s,solve_s,\
-gas_stage_s,correction_s,detail";
+gas_stage_s,pressure_stages_s,correction_s,detail";
 
 /// Writes the three files into `dir` (created if missing).
 pub fn write(dir: &Path, mode: Mode, records: &[RunRecord]) -> io::Result<()> {
@@ -48,7 +48,7 @@ pub fn csv(records: &[RunRecord]) -> String {
         let t = &r.times;
         let _ = writeln!(
             out,
-            "{},{},{:e},{},{},{:.3},{:.4e},{error},{signed},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{}",
+            "{},{},{:e},{},{},{:.3},{:.4e},{error},{signed},{},{},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{}",
             r.case,
             r.variant,
             r.l0,
@@ -64,6 +64,7 @@ pub fn csv(records: &[RunRecord]) -> String {
             t.assembly.as_secs_f64(),
             t.solve.as_secs_f64(),
             t.gas_stage.as_secs_f64(),
+            t.pressure_stages.as_secs_f64(),
             t.correction.as_secs_f64(),
             quoted(&detail)
         );
@@ -273,9 +274,11 @@ pub fn markdown(mode: Mode, records: &[RunRecord]) -> String {
     }
     let _ = writeln!(
         out,
-        "\n## Time per stage\n\nWall time of each pass of the step summed over the run [s] (share of the step's total).\n\n\
-         | case | variant | l0 [mm] | neighbours | explicit | density | assembly | liquid solve | gas stage | correction | CG iterations/step |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|"
+        "\n## Time per stage\n\nWall time of each pass of the step summed over the run [s] (share of the step's total). \
+         The pressure stages are the liquid stage (assembly and liquid solve) and the gas stage together: on two or more \
+         threads the two run at once, so the three columns after it can add up to more than it.\n\n\
+         | case | variant | l0 [mm] | neighbours | explicit | density | pressure stages | assembly | liquid solve | gas stage | correction | CG iterations/step |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for r in records {
         let t = &r.times;
@@ -286,13 +289,14 @@ pub fn markdown(mode: Mode, records: &[RunRecord]) -> String {
         };
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} |",
             r.case,
             r.variant,
             mm(r.l0),
             cell(t.neighbours),
             cell(t.explicit),
             cell(t.density),
+            cell(t.pressure_stages),
             cell(t.assembly),
             cell(t.solve),
             cell(t.gas_stage),

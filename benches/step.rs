@@ -237,7 +237,7 @@ fn thread_rounds(_: &mut Criterion) {
             let restore = || saved.restore();
             let (mut one_ms, mut two_ms, mut pair_ms) = (vec![], vec![], vec![]);
             let (mut ratios, mut ceilings, mut steal) = (vec![], vec![], vec![]);
-            let mut passes = [StageTimes::default(); 3];
+            let mut passes = [StageTimes::default(); 2];
             for round in 0..ROUNDS {
                 // Rotate which measurement goes first.
                 let (mut one_step, mut two_step, mut pair_step) = (0.0, 0.0, 0.0);
@@ -246,7 +246,7 @@ fn thread_rounds(_: &mut Criterion) {
                         0 => {
                             let (ms, times) = settle_then_time(&one, restore());
                             one_step = ms;
-                            add_times(&mut passes[1], &times);
+                            passes[0] += times;
                         }
                         1 => {
                             let ticks = cpu_ticks();
@@ -255,7 +255,7 @@ fn thread_rounds(_: &mut Criterion) {
                                 steal.push(100.0 * (b.0 - a.0) as f64 / (b.1 - a.1).max(1) as f64);
                             }
                             two_step = ms;
-                            add_times(&mut passes[2], &times);
+                            passes[1] += times;
                         }
                         _ => {
                             let (first, second) = (restore(), restore());
@@ -291,7 +291,7 @@ fn thread_rounds(_: &mut Criterion) {
                 median(&mut pair_ms),
                 median(&mut ceilings),
             );
-            let [_, one, two] = passes;
+            let [one, two] = passes;
             let ratio = |a: Duration, b: Duration| a.as_secs_f64() / b.as_secs_f64().max(1e-12);
             println!(
                 "{case}: 1 -> 2 threads by pass, all rounds: neighbours {:.2}x, explicit {:.2}x, density {:.2}x, pressure stages {:.2}x (assembly {:.2}x, solve {:.2}x, gas stage {:.2}x), correction {:.2}x",
@@ -358,18 +358,6 @@ fn settle_then_time(pool: &rayon::ThreadPool, mut solver: Solver) -> (f64, Stage
     });
     let ms = start.elapsed().as_secs_f64() * 1e3 / ROUND_STEPS as f64;
     (ms, solver.times)
-}
-
-fn add_times(sum: &mut StageTimes, t: &StageTimes) {
-    sum.neighbours += t.neighbours;
-    sum.explicit += t.explicit;
-    sum.density += t.density;
-    sum.assembly += t.assembly;
-    sum.solve += t.solve;
-    sum.gas_stage += t.gas_stage;
-    sum.pressure_stages += t.pressure_stages;
-    sum.correction += t.correction;
-    sum.steps += t.steps;
 }
 
 fn median(values: &mut [f64]) -> f64 {

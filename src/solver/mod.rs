@@ -60,6 +60,35 @@ pub struct StageTimes {
     pub cg_iterations: u64,
 }
 
+impl std::ops::AddAssign for StageTimes {
+    /// Sums two periods' times and counts (e.g. rounds of a benchmark).
+    fn add_assign(&mut self, other: StageTimes) {
+        // Destructured, so that a new field cannot be left out of the sum.
+        let StageTimes {
+            neighbours,
+            explicit,
+            density,
+            assembly,
+            solve,
+            correction,
+            gas_stage,
+            pressure_stages,
+            steps,
+            cg_iterations,
+        } = other;
+        self.neighbours += neighbours;
+        self.explicit += explicit;
+        self.density += density;
+        self.assembly += assembly;
+        self.solve += solve;
+        self.correction += correction;
+        self.gas_stage += gas_stage;
+        self.pressure_stages += pressure_stages;
+        self.steps += steps;
+        self.cg_iterations += cg_iterations;
+    }
+}
+
 impl StageTimes {
     pub fn total(&self) -> Duration {
         self.neighbours + self.explicit + self.density + self.pressure_stages + self.correction

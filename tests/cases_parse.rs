@@ -162,3 +162,11 @@ fn breaking_wave_matches_the_seed_layout() {
     );
     assert!(gauges.iter().any(|&x| x > 0.2), "a gauge on the slope");
 }
+
+#[test]
+fn still_water_fine_is_200_by_40_at_2_mm() {
+    let (scene, p) = load("still_water_fine.toml");
+    assert_eq!(scene.spacing, 0.002);
+    assert_eq!(p.count(Kind::Liquid), 200 * 40);
+    assert_eq!(p.count(Kind::Gas), 0);
+}

@@ -10,17 +10,16 @@
 //! 600 per second against a lattice growth rate of order √(g/l0) = 70 per
 //! second). Measured on 2026-12-18 (this test, 249 s): the kinetic energy's
 //! RMS speed 0.8 mm/s at t = 0.5 s, 8 mm/s at 1.0 s and 98 mm/s at 1.5 s,
-//! the fastest particle 0.46 m/s at 1.51 s against the 17.7 mm/s bound;
-//! with `dt_max = 2.5e-4` (a damping rate of 1,200 per second) the growth is
-//! slower but goes on: 0.08, 0.9, 6.8 and 14 mm/s at 0.5, 1.0, 2.0 and
-//! 2.3 s, the fastest particle 52 mm/s at 2.3 s (README, "Why velocity
-//! smoothing").
+//! the fastest particle 0.46 m/s at 1.51 s against the 17.7 mm/s bound.
+//! The other settings tried, none of which passes, are in the README ("Why
+//! velocity smoothing").
 //! Run it with `cargo test --release --test still_water_at_fine_spacing --
 //! --ignored --nocapture`.
 
 use mps::particles::Kind;
 use mps::scene::Scene;
 use mps::solver::Solver;
+use mps::validate::measure::top_of;
 use std::path::Path;
 
 #[test]
@@ -28,7 +27,9 @@ use std::path::Path;
 fn still_water_at_two_millimetres_stays_at_rest_for_the_breaking_waves_duration() {
     let scene = Scene::load(Path::new("cases/still_water_fine.toml")).expect("scene loads");
     let mut solver = Solver::from_scene(&scene).expect("scene builds");
-    let depth = 0.08;
+    // The case's bed is at y = 0, so the top of the water is its depth.
+    let depth = top_of(&solver, Kind::Liquid);
+    let end = scene.output.end_time;
     let speed_limit = 0.02 * (scene.gravity.norm() * depth).sqrt();
     let liquid_mass = scene.liquid.density
         * solver.particles.count(Kind::Liquid) as f64
@@ -36,12 +37,13 @@ fn still_water_at_two_millimetres_stays_at_rest_for_the_breaking_waves_duration(
         * scene.spacing;
     let mut fastest: (f64, f64) = (0.0, 0.0);
     let mut next_report = 0.1;
-    while solver.time < 2.3 - 1e-9 {
+    while solver.time < end - 1e-9 {
         solver
-            .step_at_most(2.3 - solver.time)
+            .step_at_most(end - solver.time)
             .expect("still water must not diverge");
-        if solver.time >= 0.5 && solver.max_speed() > fastest.0 {
-            fastest = (solver.max_speed(), solver.time);
+        let speed = solver.max_speed();
+        if solver.time >= 0.5 && speed > fastest.0 {
+            fastest = (speed, solver.time);
         }
         if solver.time >= next_report {
             let rms = (2.0 * solver.kinetic_energy() / liquid_mass).sqrt();
@@ -49,7 +51,7 @@ fn still_water_at_two_millimetres_stays_at_rest_for_the_breaking_waves_duration(
                 "t = {:.2} s: RMS speed {:.2} mm/s, fastest {:.1} mm/s",
                 solver.time,
                 rms * 1e3,
-                solver.max_speed() * 1e3
+                speed * 1e3
             );
             next_report += 0.1;
         }

@@ -19,8 +19,8 @@
 //! After each case the wall time of the measured steps is printed by pass
 //! (ms per step) with the mean CG iterations of both stages.
 //!
-//! The group `threads` ([`thread_rounds`]) compares one thread with two at
-//! 3·10^4 particles: the same steps from the same saved state, timed on one
+//! The group `threads` ([`thread_rounds`]) compares one thread with two
+//! (multigrid at all three sizes, IC(0) at 3·10^4): the same steps from the same saved state, timed on one
 //! thread, on two, and as two one-thread copies at once, in rotation, round
 //! after round, so that all three see the machine in the same condition.
 //!
@@ -209,8 +209,8 @@ fn wanted(case: &str) -> bool {
         .is_none_or(|f| case.contains(f) || f.contains(case))
 }
 
-/// One thread against two at 3·10^4 particles, for both preconditioners
-/// and both scenes. The solver is warmed up and saved once; each round
+/// One thread against two, for both scenes: with multigrid (the default)
+/// at 10^4, 3·10^4 and 10^5 particles, with IC(0) at 3·10^4. The solver is warmed up and saved once; each round
 /// restores that state three times and runs the same steps on one thread,
 /// on two, and as two copies on one thread each at once, rotating which
 /// goes first. Printed per case: the medians of the
@@ -223,12 +223,22 @@ fn wanted(case: &str) -> bool {
 fn thread_rounds(_: &mut Criterion) {
     let (one, one_more, two) = (pool(1), pool(1), pool(2));
     for (name, preconditioner) in PRECONDITIONERS {
-        for phases in [Phases::Single, Phases::Two] {
-            let case = format!("threads/{name}/{}/3e4", phases.label());
+        // The default preconditioner at every size; IC(0) at 3·10^4 only,
+        // which keeps the whole group near ten minutes.
+        let sizes: &[(&str, usize)] = if preconditioner == Preconditioner::Multigrid {
+            &[("1e4", 10_000), ("3e4", 30_000), ("1e5", 100_000)]
+        } else {
+            &[("3e4", 30_000)]
+        };
+        for (phases, &(label, target)) in [Phases::Single, Phases::Two]
+            .into_iter()
+            .flat_map(|phases| sizes.iter().map(move |size| (phases, size)))
+        {
+            let case = format!("threads/{name}/{}/{label}", phases.label());
             if !wanted(&case) {
                 continue;
             }
-            let spacing = spacing_for(phases, 30_000);
+            let spacing = spacing_for(phases, target);
             let scene = scene(phases, spacing);
             let mut solver = Solver::from_scene(&scene).expect("bench solver");
             solver.settings.preconditioner = preconditioner;

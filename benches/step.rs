@@ -20,18 +20,20 @@
 //! (ms per step) with the mean CG iterations of both stages.
 //!
 //! The group `threads` ([`thread_rounds`]) compares one thread with two
-//! (multigrid at all three sizes, IC(0) at 3·10^4): the same steps from the same saved state, timed on one
-//! thread, on two, and as two one-thread copies at once, in rotation, round
-//! after round, so that all three see the machine in the same condition.
+//! (multigrid at all three sizes, IC(0) at 3·10^4): the same steps from the
+//! same saved state, timed on one thread, on two, and as two one-thread
+//! copies at once, in rotation, round after round, so that all three see
+//! the machine in the same condition.
 //!
 //! A last group, `order`, times the two-phase 3·10^4 case in four particle
 //! orders (see [`particle_order`]), and the two-phase 10^4 case from a mixed
 //! state at t = 0.3 s without and with renumbering ([`mixed_flow_order`]).
 //!
-//! Run: `cargo bench --bench step` (about ten minutes on two cores); one
+//! Run: `cargo bench --bench step` (about fifteen minutes on two cores); one
 //! preconditioner: `cargo bench --bench step -- multigrid`; one case:
 //! `cargo bench --bench step -- multigrid/two_phase/3e4`; the thread rounds
-//! alone: `cargo bench --bench step -- threads`.
+//! alone: `cargo bench --bench step -- threads` (the default's alone:
+//! `-- threads/multigrid`, about five minutes).
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use mps::scene::Scene;
@@ -210,16 +212,17 @@ fn wanted(case: &str) -> bool {
 }
 
 /// One thread against two, for both scenes: with multigrid (the default)
-/// at 10^4, 3·10^4 and 10^5 particles, with IC(0) at 3·10^4. The solver is warmed up and saved once; each round
-/// restores that state three times and runs the same steps on one thread,
-/// on two, and as two copies on one thread each at once, rotating which
-/// goes first. Printed per case: the medians of the
-/// ms per step on one and two threads, the median of the rounds' ratios
-/// and their range, and the CPU time the hypervisor took (steal, from
-/// `/proc/stat`, all cores) while the two-thread steps ran, the two
-/// copies' throughput against one thread's (how much they slow each other
-/// through shared cache, memory and host bounds what two threads on one
-/// copy can gain, whatever the code), and the ratio by pass.
+/// at 10^4, 3·10^4 and 10^5 particles, with IC(0) at 3·10^4. The solver
+/// is warmed up and saved once; each round restores that state three
+/// times and runs the same steps on one thread, on two, and as two copies
+/// on one thread each at once, rotating which goes first. Printed per
+/// case: the medians of the ms per step on one and two threads, the
+/// median of the rounds' ratios and their range, and the CPU time the
+/// hypervisor took (steal, from `/proc/stat`, all cores) while the
+/// two-thread steps ran, the two copies' throughput against one thread's
+/// (how much they slow each other through shared cache, memory and host
+/// bounds what two threads on one copy can gain, whatever the code), and
+/// the ratio by pass.
 fn thread_rounds(_: &mut Criterion) {
     let (one, one_more, two) = (pool(1), pool(1), pool(2));
     for (name, preconditioner) in PRECONDITIONERS {

@@ -227,7 +227,7 @@ fn thread_rounds(_: &mut Criterion) {
     let (one, one_more, two) = (pool(1), pool(1), pool(2));
     for (name, preconditioner) in PRECONDITIONERS {
         // The default preconditioner at every size; IC(0) at 3·10^4 only,
-        // which keeps the whole group near ten minutes.
+        // which keeps the whole group under ten minutes.
         let sizes: &[(&str, usize)] = if preconditioner == Preconditioner::Multigrid {
             &[("1e4", 10_000), ("3e4", 30_000), ("1e5", 100_000)]
         } else {

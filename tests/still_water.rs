@@ -12,7 +12,7 @@ use mps::particles::Kind;
 use mps::scene::Scene;
 use mps::solver::Solver;
 use mps::solver::settings::Preconditioner;
-use mps::validate::measure::{hydrostatic_pressure, top_of};
+use mps::validate::measure::{bottom_of, hydrostatic_pressure, top_of};
 use std::path::Path;
 
 #[test]
@@ -35,13 +35,7 @@ fn check(preconditioner: Option<Preconditioner>) {
     let g = scene.gravity.norm();
     // Still-water level: top edge of the highest liquid particle at t = 0.
     let level = top_of(&solver, Kind::Liquid);
-    let p = &solver.particles;
-    let bed = (0..p.len())
-        .filter(|&i| p.kind[i] == Kind::Liquid)
-        .map(|i| p.position[i].y)
-        .fold(f64::INFINITY, f64::min)
-        - 0.5 * scene.spacing;
-    let depth = level - bed;
+    let depth = level - bottom_of(&solver, Kind::Liquid);
     let speed_limit = 0.02 * (g * depth).sqrt();
     let mut fastest: f64 = 0.0;
     let probes = hydrostatic_pressure(&scene, &mut solver, (0.5, 1.0), |s| {

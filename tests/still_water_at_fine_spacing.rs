@@ -19,7 +19,7 @@
 use mps::particles::Kind;
 use mps::scene::Scene;
 use mps::solver::Solver;
-use mps::validate::measure::top_of;
+use mps::validate::measure::{bottom_of, top_of};
 use std::path::Path;
 
 #[test]
@@ -27,8 +27,7 @@ use std::path::Path;
 fn still_water_at_two_millimetres_stays_at_rest_for_the_breaking_waves_duration() {
     let scene = Scene::load(Path::new("cases/still_water_fine.toml")).expect("scene loads");
     let mut solver = Solver::from_scene(&scene).expect("scene builds");
-    // The case's bed is at y = 0, so the top of the water is its depth.
-    let depth = top_of(&solver, Kind::Liquid);
+    let depth = top_of(&solver, Kind::Liquid) - bottom_of(&solver, Kind::Liquid);
     let end = scene.output.end_time;
     let speed_limit = 0.02 * (scene.gravity.norm() * depth).sqrt();
     let liquid_mass = scene.liquid.density

@@ -58,10 +58,10 @@ use super::sparse::{CsrMatrix, sparse_dot};
 /// Strength threshold `θ` of the couplings that aggregation follows.
 const STRENGTH: f64 = 0.04;
 /// A level this small is solved directly. Small, because the dense
-/// factorisation and its two triangular solves are sequential: at 200 rows
-/// they held the other thread idle long enough to cut the 1 → 2 thread
-/// speed-up of the 10^4-particle step from 1.80× to 1.65–1.67× (README,
-/// Benchmarks); one more level costs about one iteration in ten.
+/// factorisation and its two triangular solves are sequential and hold the
+/// other thread idle: with 200 rows the single-phase 10^4-particle step ran
+/// 1.65–1.67× faster on two threads than on one, with 64 rows 1.78–1.80×
+/// (README, Benchmarks); the extra level costs about one iteration in ten.
 const COARSEST_ROWS: usize = 64;
 /// Largest level solved by dense Cholesky when coarsening stalls.
 const DENSE_ROWS: usize = 400;

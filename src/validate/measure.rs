@@ -45,6 +45,17 @@ pub fn top_of(solver: &Solver, kind: Kind) -> f64 {
         + 0.5 * solver.spacing
 }
 
+/// Bottom edge of the lowest particle of `kind` (centre − l0/2) \[m\]: with
+/// [`top_of`], the depth of a body of water at rest.
+pub fn bottom_of(solver: &Solver, kind: Kind) -> f64 {
+    let p = &solver.particles;
+    (0..p.len())
+        .filter(|&i| p.kind[i] == kind)
+        .map(|i| p.position[i].y)
+        .fold(f64::INFINITY, f64::min)
+        - 0.5 * solver.spacing
+}
+
 /// Every measurement steps with full time steps until it passes the end of
 /// its window (as the reference tests always have): landing exactly on the
 /// end would end the run with a shortened step, and a short step kicks the

@@ -37,23 +37,21 @@ impl HydrostaticProbe {
 
 /// Top edge of the highest particle of `kind` (centre + l0/2) \[m\].
 pub fn top_of(solver: &Solver, kind: Kind) -> f64 {
-    let p = &solver.particles;
-    (0..p.len())
-        .filter(|&i| p.kind[i] == kind)
-        .map(|i| p.position[i].y)
-        .fold(f64::NEG_INFINITY, f64::max)
-        + 0.5 * solver.spacing
+    heights_of(solver, kind).fold(f64::NEG_INFINITY, f64::max) + 0.5 * solver.spacing
 }
 
 /// Bottom edge of the lowest particle of `kind` (centre − l0/2) \[m\]: with
 /// [`top_of`], the depth of a body of water at rest.
 pub fn bottom_of(solver: &Solver, kind: Kind) -> f64 {
+    heights_of(solver, kind).fold(f64::INFINITY, f64::min) - 0.5 * solver.spacing
+}
+
+/// The centres' heights of the particles of `kind`.
+fn heights_of(solver: &Solver, kind: Kind) -> impl Iterator<Item = f64> + '_ {
     let p = &solver.particles;
     (0..p.len())
-        .filter(|&i| p.kind[i] == kind)
-        .map(|i| p.position[i].y)
-        .fold(f64::INFINITY, f64::min)
-        - 0.5 * solver.spacing
+        .filter(move |&i| p.kind[i] == kind)
+        .map(move |i| p.position[i].y)
 }
 
 /// Every measurement steps with full time steps until it passes the end of

@@ -23,7 +23,11 @@
 //! (multigrid at all three sizes, IC(0) at 3·10^4): the same steps from the
 //! same saved state, timed on one thread, on two, and as two one-thread
 //! copies at once, in rotation, round after round, so that all three see
-//! the machine in the same condition.
+//! the machine in the same condition. Each round first measures how long
+//! the two cores take to hand a value back and forth
+//! ([`core_round_trip_ns`]): on a virtual machine that moves with the
+//! host's placement of the cores, and the ratio with it, so the rounds are
+//! reported by that state too.
 //!
 //! A last group, `order`, times the two-phase 3·10^4 case in four particle
 //! orders (see [`particle_order`]), and the two-phase 10^4 case from a mixed
@@ -250,8 +254,10 @@ fn thread_rounds(_: &mut Criterion) {
             let restore = || saved.restore();
             let (mut one_ms, mut two_ms, mut pair_ms) = (vec![], vec![], vec![]);
             let (mut ratios, mut ceilings, mut steal) = (vec![], vec![], vec![]);
+            let mut round_trips = vec![];
             let mut passes = [StageTimes::default(); 2];
             for round in 0..ROUNDS {
+                round_trips.push(core_round_trip_ns());
                 // Rotate which measurement goes first.
                 let (mut one_step, mut two_step, mut pair_step) = (0.0, 0.0, 0.0);
                 for k in 0..3 {
@@ -292,9 +298,29 @@ fn thread_rounds(_: &mut Criterion) {
             } else {
                 format!("steal {:.1} % (median)", median(&mut steal))
             };
-            let (low, high) = ratios
-                .iter()
-                .fold((f64::INFINITY, 0.0_f64), |(l, h), &r| (l.min(r), h.max(r)));
+            let (low, high) = range(&ratios);
+            let by_state = [("near", false), ("far apart", true)]
+                .map(|(state, far)| {
+                    let mut these: Vec<f64> = ratios
+                        .iter()
+                        .zip(&round_trips)
+                        .filter(|&(_, &t)| (t > FAR_APART_NS) == far)
+                        .map(|(&r, _)| r)
+                        .collect();
+                    match these.len() {
+                        0 => format!("no rounds with the cores {state}"),
+                        k => format!(
+                            "{k} with the cores {state}: ratio {:.2}x",
+                            median(&mut these)
+                        ),
+                    }
+                })
+                .join(", ");
+            let (trip_low, trip_high) = range(&round_trips);
+            println!(
+                "{case}: core-to-core round trip {:.0} ns (median of rounds, range {trip_low:.0}-{trip_high:.0}); rounds {by_state}",
+                median(&mut round_trips)
+            );
             println!(
                 "{case}: {} particles, {ROUNDS} rounds of {ROUND_STEPS} steps: 1 thread {:.1} ms, 2 threads {:.1} ms per step (medians); ratio {:.2}x (median of rounds, range {low:.2}-{high:.2}); two 1-thread copies at once {:.1} ms per step each, so the machine's two-core throughput is {:.2}x one (median); {steal}",
                 solver.particles.len(),
@@ -373,6 +399,15 @@ fn settle_then_time(pool: &rayon::ThreadPool, mut solver: Solver) -> (f64, Stage
     (ms, solver.times)
 }
 
+/// `(smallest, largest)` of `values`.
+fn range(values: &[f64]) -> (f64, f64) {
+    values
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+            (l.min(v), h.max(v))
+        })
+}
+
 fn median(values: &mut [f64]) -> f64 {
     values.sort_by(f64::total_cmp);
     let n = values.len();
@@ -382,6 +417,50 @@ fn median(values: &mut [f64]) -> f64 {
         0.5 * (values[n / 2 - 1] + values[n / 2])
     }
 }
+
+/// The time \[ns\] for a value written by one thread to be seen and
+/// answered by another: the median over [`TRIP_BATCHES`] batches of
+/// [`TRIPS_PER_BATCH`] exchanges (a median, so that a batch the scheduler
+/// interrupts does not count). It is the cost of the hand-overs a parallel
+/// loop makes, and it is measured because the host of a virtual machine
+/// may place its two cores near each other or far apart, and move them
+/// while a benchmark runs.
+fn core_round_trip_ns() -> f64 {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    let turn = AtomicU64::new(0);
+    let trips = (TRIP_BATCHES * TRIPS_PER_BATCH) as u64;
+    std::thread::scope(|scope| {
+        scope.spawn(|| {
+            for k in 0..trips {
+                while turn.load(Ordering::Acquire) != 2 * k + 1 {
+                    std::hint::spin_loop();
+                }
+                turn.store(2 * k + 2, Ordering::Release);
+            }
+        });
+        let mut batches = Vec::with_capacity(TRIP_BATCHES);
+        for batch in 0..TRIP_BATCHES as u64 {
+            let start = Instant::now();
+            for k in batch * TRIPS_PER_BATCH as u64..(batch + 1) * TRIPS_PER_BATCH as u64 {
+                turn.store(2 * k + 1, Ordering::Release);
+                while turn.load(Ordering::Acquire) != 2 * k + 2 {
+                    std::hint::spin_loop();
+                }
+            }
+            batches.push(start.elapsed().as_secs_f64() * 1e9 / TRIPS_PER_BATCH as f64);
+        }
+        median(&mut batches)
+    })
+}
+
+/// Batches of [`core_round_trip_ns`], and exchanges per batch (all of
+/// them take a few milliseconds).
+const TRIP_BATCHES: usize = 41;
+const TRIPS_PER_BATCH: usize = 500;
+
+/// Round trips above this \[ns\] mark a round as run with the cores far
+/// apart (this machine's two states: about 100–180 ns and 450–950 ns).
+const FAR_APART_NS: f64 = 300.0;
 
 /// Steal and total CPU ticks of all cores so far (the `cpu` line of
 /// `/proc/stat`); `None` where there is no such file.

@@ -179,31 +179,37 @@ impl Multigrid {
             for v in [&mut work.residual, &mut work.start] {
                 v.resize(rows, 0.0);
             }
-            let lambda = largest_eigenvalue(
-                level,
-                &work.inv_diagonal,
-                gershgorin,
-                &mut work.residual,
-                &mut work.start,
-                &mut work.partials,
+            let coarsest = rows <= COARSEST_ROWS || depth == MAX_LEVELS;
+            let transfer = &mut self.transfers[k];
+            // The aggregation is sequential and the power iterations are
+            // many small loops; neither needs the other, so they overlap.
+            let (lambda, coarse_rows) = rayon::join(
+                || {
+                    largest_eigenvalue(
+                        level,
+                        &work.inv_diagonal,
+                        gershgorin,
+                        &mut work.residual,
+                        &mut work.start,
+                        &mut work.partials,
+                    )
+                },
+                || {
+                    if coarsest {
+                        return 0;
+                    }
+                    strong_couplings(level, transfer);
+                    aggregate(transfer)
+                },
             );
             work.omega = 4.0 / (3.0 * lambda);
-            if rows <= COARSEST_ROWS || depth == MAX_LEVELS {
+            if coarsest {
                 break;
             }
-            let transfer = &mut self.transfers[k];
-            strong_couplings(level, transfer);
-            let coarse_rows = aggregate(transfer);
             if coarse_rows == 0 || coarse_rows as f64 > STALL_RATIO * rows as f64 {
                 break;
             }
             smoothed_prolongator(transfer, work.omega);
-            transpose(
-                &transfer.prolongator,
-                coarse_rows,
-                &mut transfer.restrictor,
-                &mut transfer.next_slot,
-            );
             galerkin(
                 level,
                 transfer,
@@ -532,26 +538,38 @@ fn transpose(p: &CsrMatrix, columns: usize, out: &mut CsrMatrix, next: &mut Vec<
     }
 }
 
-/// `coarse = Pᵀ A P`: `T = A P` by blocks of rows of `A`, then `Pᵀ T` by
-/// blocks of coarse rows, then the blocks joined into one matrix.
+/// `coarse = Pᵀ A P`, with the restrictor `Pᵀ` into `t.restrictor`: `T =
+/// A P` by blocks of rows of `A` (beside the sequential transpose), then
+/// `Pᵀ T` by blocks of coarse rows, then the blocks joined into one matrix.
 fn galerkin(
     a: &CsrMatrix,
-    t: &Transfer,
+    t: &mut Transfer,
     coarse_rows: usize,
     coarse: &mut CsrMatrix,
     first: &mut Vec<ProductBlock>,
     second: &mut Vec<ProductBlock>,
 ) {
-    let p = &t.prolongator;
-    let fine_len = product(a.rows(), coarse_rows, first, &|i, acc, out| {
-        let (cols, vals) = a.row(i);
-        for (&j, &v) in cols.iter().zip(vals) {
-            let (pc, pv) = p.row(j as usize);
-            for (&c, &w) in pc.iter().zip(pv) {
-                accumulate(acc, out, c, v * w);
-            }
-        }
-    });
+    let Transfer {
+        prolongator: p,
+        restrictor,
+        next_slot,
+        ..
+    } = t;
+    let p = &*p;
+    let ((), fine_len) = rayon::join(
+        || transpose(p, coarse_rows, restrictor, next_slot),
+        || {
+            product(a.rows(), coarse_rows, first, &|i, acc, out| {
+                let (cols, vals) = a.row(i);
+                for (&j, &v) in cols.iter().zip(vals) {
+                    let (pc, pv) = p.row(j as usize);
+                    for (&c, &w) in pc.iter().zip(pv) {
+                        accumulate(acc, out, c, v * w);
+                    }
+                }
+            })
+        },
+    );
     let first: &[ProductBlock] = first;
     let t_row = |i: usize| {
         let b = &first[i / fine_len];
@@ -559,7 +577,7 @@ fn galerkin(
         let lo = if local == 0 { 0 } else { b.row_end[local - 1] };
         (&b.col[lo..b.row_end[local]], &b.val[lo..b.row_end[local]])
     };
-    let r = &t.restrictor;
+    let r = &*restrictor;
     let coarse_len = product(coarse_rows, coarse_rows, second, &|c, acc, out| {
         let (rc, rv) = r.row(c);
         for (&i, &w) in rc.iter().zip(rv) {

@@ -253,19 +253,38 @@ impl PressureSystem {
     /// if the settings ask), surface particles their Dirichlet value, excluded
     /// particles zero.
     pub fn solve(&mut self, pressure: &mut [f64], settings: &SolverSettings) -> CgOutcome {
+        self.solve_beside(pressure, settings, |_| ()).0
+    }
+
+    /// [`PressureSystem::solve`], running `beside(roles)` at the same time
+    /// (on another thread when there is one): work that needs this step's
+    /// final roles but not its pressure, taken off the path of a step.
+    pub fn solve_beside<R: Send>(
+        &mut self,
+        pressure: &mut [f64],
+        settings: &SolverSettings,
+        beside: impl FnOnce(&[PressureRole]) -> R + Send,
+    ) -> (CgOutcome, R) {
         let particle_of = &self.particle_of;
         self.solution.resize(particle_of.len(), 0.0);
         self.solution
             .par_iter_mut()
             .enumerate()
             .for_each(|(row, x)| *x = pressure[particle_of[row] as usize]);
-        let outcome = self.pcg.solve(
-            &self.matrix,
-            &self.rhs,
-            &mut self.solution,
-            settings.preconditioner,
-            settings.cg_tolerance,
-            settings.cg_max_iterations,
+        let (pcg, matrix, rhs, solution) =
+            (&mut self.pcg, &self.matrix, &self.rhs, &mut self.solution);
+        let (outcome, aside) = rayon::join(
+            || {
+                pcg.solve(
+                    matrix,
+                    rhs,
+                    solution,
+                    settings.preconditioner,
+                    settings.cg_tolerance,
+                    settings.cg_max_iterations,
+                )
+            },
+            || beside(&self.role),
         );
         let clamp = settings.clamp_negative_pressure;
         let (role, dirichlet, row_of, x) =
@@ -280,7 +299,7 @@ impl PressureSystem {
                 PressureRole::Excluded => 0.0,
             };
         });
-        outcome
+        (outcome, aside)
     }
 
     /// The assembled matrix (for tests and diagnostics).

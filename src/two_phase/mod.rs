@@ -142,14 +142,19 @@ impl GasPhase {
             dt,
             settings,
         );
-        let outcome = self.system.solve(&mut self.pressure, settings);
+        let re = kernels.density.re;
+        let bodies = &mut self.bodies;
+        let (outcome, ()) = self
+            .system
+            .solve_beside(&mut self.pressure, settings, |role| {
+                bodies.find_open(particles, neighbours, re, role)
+            });
         self.last_solve = Some(outcome);
         if outcome.converged {
-            self.bodies.measure(
+            self.bodies.measure_sealed(
                 particles,
                 neighbours,
-                kernels.density.re,
-                &self.system.role,
+                re,
                 &self.pressure,
                 &mut self.sealed_pressure,
             );
@@ -360,6 +365,11 @@ impl GasPhase {
     }
 }
 
+/// Gas particles `i` and `j` closer than `re` belong to one body.
+fn linked(kind: &[Kind], pos: &[Vec2], re: f64, i: usize, j: usize) -> bool {
+    kind[j] == Kind::Gas && (pos[j] - pos[i]).norm_squared() < re * re
+}
+
 /// Connected bodies of gas (gas particles closer than the density radius are
 /// linked): a body none of whose particles is on the gas stage's free surface
 /// is sealed, a pocket or a bubble whose pressure the liquid around it feels.
@@ -375,33 +385,44 @@ struct GasBodies {
 }
 
 impl GasBodies {
-    /// Finds the sealed bodies and writes each one's mean pressure into
-    /// `sealed_pressure` for its particles, NaN elsewhere. The open bodies
-    /// are found by a parallel search from their surface particles; only
-    /// the sealed ones (bubbles and pockets, a few particles) are then
-    /// walked, by a search (a stack) from their first particle, so that the
-    /// mean adds its terms in an order that depends on nothing but the
-    /// particles. Gas particles closer than `re` are linked, so
-    /// `neighbours.near` must reach `re`.
-    fn measure(
+    /// Finds the open bodies: the gas joined to a gas particle that is not
+    /// an unknown of the gas stage (`role`), by a parallel search from those
+    /// particles. It needs the final roles but not the pressure, so it runs
+    /// beside the gas-stage solve. Gas particles closer than `re` are
+    /// linked, so `neighbours.near` must reach `re`.
+    fn find_open(
         &mut self,
         particles: &Particles,
         neighbours: &NeighbourList,
         re: f64,
         role: &[PressureRole],
+    ) {
+        let (kind, pos) = (&particles.kind, &particles.position);
+        self.open.run(
+            particles.len(),
+            |i| kind[i] == Kind::Gas && role[i] != PressureRole::Unknown,
+            |i| neighbours.near(i),
+            |i, j| linked(kind, pos, re, i, j),
+        );
+    }
+
+    /// Writes each sealed body's mean pressure into `sealed_pressure` for
+    /// its particles, NaN elsewhere, after [`GasBodies::find_open`]: only
+    /// the sealed bodies (bubbles and pockets, a few particles) are walked,
+    /// by a search (a stack) from their first particle, so that the mean
+    /// adds its terms in an order that depends on nothing but the
+    /// particles.
+    fn measure_sealed(
+        &mut self,
+        particles: &Particles,
+        neighbours: &NeighbourList,
+        re: f64,
         pressure: &[f64],
         sealed_pressure: &mut [f64],
     ) {
         let (kind, pos) = (&particles.kind, &particles.position);
         let n = particles.len();
-        let linked =
-            |i: usize, j: usize| kind[j] == Kind::Gas && (pos[j] - pos[i]).norm_squared() < re * re;
-        self.open.run(
-            n,
-            |i| kind[i] == Kind::Gas && role[i] != PressureRole::Unknown,
-            |i| neighbours.near(i),
-            linked,
-        );
+        let linked = |i: usize, j: usize| linked(kind, pos, re, i, j);
         sealed_pressure.par_iter_mut().for_each(|p| *p = f64::NAN);
         self.visited.clear();
         self.visited.resize(n, false);

@@ -284,15 +284,13 @@ impl Multigrid {
             let here = &mut upper[k];
             let (level, b, x) =
                 operands(k, a, &self.matrices, (r, &mut *z), (&here.b, &mut here.x));
-            add_product(&self.transfers[k].prolongator, &lower[0].x, x);
-            smooth(
+            correct_and_smooth(
                 level,
-                &here.inv_diagonal,
-                here.omega,
+                (&here.inv_diagonal, here.omega),
                 b,
+                (&self.transfers[k].prolongator, &lower[0].x),
                 x,
                 &mut here.start,
-                false,
             );
         }
     }
@@ -775,14 +773,35 @@ fn multiply(m: &CsrMatrix, x: &[f64], y: &mut [f64]) {
         .for_each(|(i, y)| *y = m.row_dot(i, x));
 }
 
-/// `y += M x` for a rectangular `m`.
-fn add_product(m: &CsrMatrix, x: &[f64], y: &mut [f64]) {
-    y.par_iter_mut()
+/// The way up from level `k`: `x ← x + P x_c` (the coarse correction),
+/// then one damped Jacobi sweep of [`smooth`] from there. The corrected
+/// `x` goes to `scratch` and the sweep writes back into `x`, which spares
+/// `smooth`'s copy (a pass over `x`, and a hand-over between threads)
+/// and gives the same bits.
+fn correct_and_smooth(
+    a: &CsrMatrix,
+    (inv_diagonal, omega): (&[f64], f64),
+    b: &[f64],
+    (prolongator, coarse_x): (&CsrMatrix, &[f64]),
+    x: &mut [f64],
+    scratch: &mut [f64],
+) {
+    let current: &[f64] = x;
+    let scratch = &mut scratch[..current.len()];
+    scratch
+        .par_iter_mut()
         .enumerate()
         .with_min_len(ROW_GRAIN)
-        .for_each(|(i, y)| {
-            let (cols, vals) = m.row(i);
-            *y += sparse_dot(cols, vals, x);
+        .for_each(|(i, s)| {
+            let (cols, vals) = prolongator.row(i);
+            *s = current[i] + sparse_dot(cols, vals, coarse_x);
+        });
+    let (corrected, d): (&[f64], _) = (scratch, inv_diagonal);
+    x.par_iter_mut()
+        .enumerate()
+        .with_min_len(ROW_GRAIN)
+        .for_each(|(i, x)| {
+            *x = corrected[i] + omega * d[i] * (b[i] - a.row_dot(i, corrected));
         });
 }
 
@@ -915,7 +934,7 @@ mod tests {
             let mut e = vec![0.0; nc];
             e[col] = 1.0;
             let mut pe = vec![0.0; a.rows()];
-            add_product(p, &e, &mut pe);
+            multiply(p, &e, &mut pe);
             let mut ape = vec![0.0; a.rows()];
             a.mul_vec(&pe, &mut ape);
             let mut ptape = vec![0.0; nc];

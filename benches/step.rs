@@ -459,7 +459,8 @@ const TRIP_BATCHES: usize = 41;
 const TRIPS_PER_BATCH: usize = 500;
 
 /// Round trips above this \[ns\] mark a round as run with the cores far
-/// apart (this machine's two states: about 100–180 ns and 450–950 ns).
+/// apart (this machine's two states by this probe: about 60–130 ns and
+/// 370–470 ns).
 const FAR_APART_NS: f64 = 300.0;
 
 /// Steal and total CPU ticks of all cores so far (the `cpu` line of

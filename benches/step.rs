@@ -49,6 +49,9 @@ use std::time::{Duration, Instant};
 /// Steps run before measuring.
 const WARM_UP: usize = 20;
 
+/// The cases' labels and their particle counts (all kinds, about).
+const SIZES: &[(&str, usize)] = &[("1e4", 10_000), ("3e4", 30_000), ("1e5", 100_000)];
+
 /// Rounds of [`thread_rounds`]; each times one thread, two threads and two
 /// one-thread copies at once.
 const ROUNDS: usize = 7;
@@ -178,7 +181,7 @@ fn step(c: &mut Criterion) {
     let two = pool(2);
     for (name, preconditioner) in PRECONDITIONERS {
         for phases in [Phases::Single, Phases::Two] {
-            for (label, target) in [("1e4", 10_000), ("3e4", 30_000), ("1e5", 100_000)] {
+            for &(label, target) in SIZES {
                 let case = format!("{name}/{}/{label}", phases.label());
                 if !wanted(&case) {
                     continue;
@@ -225,17 +228,18 @@ fn wanted(case: &str) -> bool {
 /// hypervisor took (steal, from `/proc/stat`, all cores) while the
 /// two-thread steps ran, the two copies' throughput against one thread's
 /// (how much they slow each other through shared cache, memory and host
-/// bounds what two threads on one copy can gain, whatever the code), and
-/// the ratio by pass.
+/// bounds what two threads on one copy can gain, whatever the code), the
+/// core-to-core round trip and the ratio in the rounds with the cores near
+/// and far apart ([`core_round_trip_ns`]), and the ratio by pass.
 fn thread_rounds(_: &mut Criterion) {
     let (one, one_more, two) = (pool(1), pool(1), pool(2));
     for (name, preconditioner) in PRECONDITIONERS {
         // The default preconditioner at every size; IC(0) at 3·10^4 only,
         // which keeps the whole group under ten minutes.
-        let sizes: &[(&str, usize)] = if preconditioner == Preconditioner::Multigrid {
-            &[("1e4", 10_000), ("3e4", 30_000), ("1e5", 100_000)]
+        let sizes = if preconditioner == Preconditioner::Multigrid {
+            SIZES
         } else {
-            &[("3e4", 30_000)]
+            &SIZES[1..2]
         };
         for (phases, &(label, target)) in [Phases::Single, Phases::Two]
             .into_iter()

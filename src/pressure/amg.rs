@@ -696,14 +696,26 @@ fn smooth(
             .for_each(|(i, x)| *x = omega * d[i] * b[i]);
         return;
     }
-    let current: &[f64] = x;
-    next.par_iter_mut()
-        .enumerate()
-        .with_min_len(ROW_GRAIN)
-        .for_each(|(i, y)| *y = current[i] + omega * d[i] * (b[i] - a.row_dot(i, current)));
+    sweep(a, (d, omega), b, x, next);
     x.par_chunks_mut(ROW_GRAIN)
         .zip(next.par_chunks(ROW_GRAIN))
         .for_each(|(x, y)| x.copy_from_slice(y));
+}
+
+/// One damped Jacobi sweep from `from` into `into`:
+/// `into = from + ω D⁻¹ (b − A from)`.
+fn sweep(
+    a: &CsrMatrix,
+    (inv_diagonal, omega): (&[f64], f64),
+    b: &[f64],
+    from: &[f64],
+    into: &mut [f64],
+) {
+    let d = inv_diagonal;
+    into.par_iter_mut()
+        .enumerate()
+        .with_min_len(ROW_GRAIN)
+        .for_each(|(i, y)| *y = from[i] + omega * d[i] * (b[i] - a.row_dot(i, from)));
 }
 
 /// An upper estimate of the largest eigenvalue of `D⁻¹ A`: 1.1 times the
@@ -774,13 +786,12 @@ fn multiply(m: &CsrMatrix, x: &[f64], y: &mut [f64]) {
 }
 
 /// The way up from level `k`: `x ← x + P x_c` (the coarse correction),
-/// then one damped Jacobi sweep of [`smooth`] from there. The corrected
-/// `x` goes to `scratch` and the sweep writes back into `x`, which spares
-/// `smooth`'s copy (a pass over `x`, and a hand-over between threads)
-/// and gives the same bits.
+/// then one [`sweep`] from there. The corrected `x` goes to `scratch` and
+/// the sweep writes back into `x`, which spares [`smooth`]'s copy (a pass
+/// over `x`, and a hand-over between threads) and gives the same bits.
 fn correct_and_smooth(
     a: &CsrMatrix,
-    (inv_diagonal, omega): (&[f64], f64),
+    smoother: (&[f64], f64),
     b: &[f64],
     (prolongator, coarse_x): (&CsrMatrix, &[f64]),
     x: &mut [f64],
@@ -796,13 +807,7 @@ fn correct_and_smooth(
             let (cols, vals) = prolongator.row(i);
             *s = current[i] + sparse_dot(cols, vals, coarse_x);
         });
-    let (corrected, d): (&[f64], _) = (scratch, inv_diagonal);
-    x.par_iter_mut()
-        .enumerate()
-        .with_min_len(ROW_GRAIN)
-        .for_each(|(i, x)| {
-            *x = corrected[i] + omega * d[i] * (b[i] - a.row_dot(i, corrected));
-        });
+    sweep(a, smoother, b, scratch, x);
 }
 
 impl CoarsestSolve {

@@ -422,7 +422,6 @@ impl GasBodies {
     ) {
         let (kind, pos) = (&particles.kind, &particles.position);
         let n = particles.len();
-        let linked = |i: usize, j: usize| linked(kind, pos, re, i, j);
         sealed_pressure.par_iter_mut().for_each(|p| *p = f64::NAN);
         self.visited.clear();
         self.visited.resize(n, false);
@@ -439,7 +438,7 @@ impl GasBodies {
                 self.members.push(i as u32);
                 for &j in neighbours.near(i) {
                     let j = j as usize;
-                    if !self.visited[j] && linked(i, j) {
+                    if !self.visited[j] && linked(kind, pos, re, i, j) {
                         self.visited[j] = true;
                         self.queue.push(j as u32);
                     }

@@ -230,7 +230,8 @@ fn wanted(case: &str) -> bool {
 /// (how much they slow each other through shared cache, memory and host
 /// bounds what two threads on one copy can gain, whatever the code), the
 /// core-to-core round trip and the ratio in the rounds with the cores near
-/// and far apart ([`core_round_trip_ns`]), and the ratio by pass.
+/// and far apart ([`core_round_trip_ns`]), and the ratio by pass for each
+/// state.
 fn thread_rounds(_: &mut Criterion) {
     let (one, one_more, two) = (pool(1), pool(1), pool(2));
     for (name, preconditioner) in PRECONDITIONERS {
@@ -259,9 +260,12 @@ fn thread_rounds(_: &mut Criterion) {
             let (mut one_ms, mut two_ms, mut pair_ms) = (vec![], vec![], vec![]);
             let (mut ratios, mut ceilings, mut steal) = (vec![], vec![], vec![]);
             let mut round_trips = vec![];
-            let mut passes = [StageTimes::default(); 2];
+            // By state of the cores (near, far apart), then one and two threads.
+            let mut passes = [[StageTimes::default(); 2]; 2];
             for round in 0..ROUNDS {
-                round_trips.push(core_round_trip_ns());
+                let trip = core_round_trip_ns();
+                round_trips.push(trip);
+                let state = usize::from(trip > FAR_APART_NS);
                 // Rotate which measurement goes first.
                 let (mut one_step, mut two_step, mut pair_step) = (0.0, 0.0, 0.0);
                 for k in 0..3 {
@@ -269,7 +273,7 @@ fn thread_rounds(_: &mut Criterion) {
                         0 => {
                             let (ms, times) = settle_then_time(&one, restore());
                             one_step = ms;
-                            passes[0] += times;
+                            passes[state][0] += times;
                         }
                         1 => {
                             let ticks = cpu_ticks();
@@ -278,7 +282,7 @@ fn thread_rounds(_: &mut Criterion) {
                                 steal.push(100.0 * (b.0 - a.0) as f64 / (b.1 - a.1).max(1) as f64);
                             }
                             two_step = ms;
-                            passes[1] += times;
+                            passes[state][1] += times;
                         }
                         _ => {
                             let (first, second) = (restore(), restore());
@@ -334,19 +338,23 @@ fn thread_rounds(_: &mut Criterion) {
                 median(&mut pair_ms),
                 median(&mut ceilings),
             );
-            let [one, two] = passes;
             let ratio = |a: Duration, b: Duration| a.as_secs_f64() / b.as_secs_f64().max(1e-12);
-            println!(
-                "{case}: 1 -> 2 threads by pass, all rounds: neighbours {:.2}x, explicit {:.2}x, density {:.2}x, pressure stages {:.2}x (assembly {:.2}x, solve {:.2}x, gas stage {:.2}x), correction {:.2}x",
-                ratio(one.neighbours, two.neighbours),
-                ratio(one.explicit, two.explicit),
-                ratio(one.density, two.density),
-                ratio(one.pressure_stages, two.pressure_stages),
-                ratio(one.assembly, two.assembly),
-                ratio(one.solve, two.solve),
-                ratio(one.gas_stage, two.gas_stage),
-                ratio(one.correction, two.correction),
-            );
+            for ([one, two], state) in passes.iter().zip(["near", "far apart"]) {
+                if two.solve.is_zero() {
+                    continue;
+                }
+                println!(
+                    "{case}: 1 -> 2 threads by pass, rounds with the cores {state}: neighbours {:.2}x, explicit {:.2}x, density {:.2}x, pressure stages {:.2}x (assembly {:.2}x, solve {:.2}x, gas stage {:.2}x), correction {:.2}x",
+                    ratio(one.neighbours, two.neighbours),
+                    ratio(one.explicit, two.explicit),
+                    ratio(one.density, two.density),
+                    ratio(one.pressure_stages, two.pressure_stages),
+                    ratio(one.assembly, two.assembly),
+                    ratio(one.solve, two.solve),
+                    ratio(one.gas_stage, two.gas_stage),
+                    ratio(one.correction, two.correction),
+                );
+            }
         }
     }
 }

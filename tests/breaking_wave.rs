@@ -9,10 +9,15 @@
 //! costs half as much. `tools/breaking_wave.py` reads the same figures off
 //! a full run (README, "Breaking wave").
 //!
-//! The run is `#[ignore]`d: it takes about 7 minutes on the 2-core machine,
-//! which would double the suite, and it fails today on the period (0.750 s,
-//! 3.5 % short; the height is 2.07 cm, +5.6 %). Run it with
+//! The run is `#[ignore]`d: it takes about 4 minutes on the 2-core machine,
+//! which would double the suite, and it fails today on the period (0.810 s,
+//! 4.2 % long; the height is 2.08 cm, +6.2 %). With the liquid unsmoothed
+//! (the case's `velocity_smoothing = 0`) its surface is rough at the
+//! particle scale and the crest's time moves by tens of milliseconds from
+//! one run to another: `mps run` of the same water, whose steps end on other
+//! times than this test's samples, gives 0.780 s and 2.17 cm. Run it with
 //! `cargo test --release --test breaking_wave -- --ignored --nocapture`.
+//! The second test runs the full case with its air (about 8 minutes).
 //!
 //! The incident wave is read off the gauge `eta_flat` (x = 0.1 m), sampled
 //! every 5 ms and smoothed over five samples (particle-scale noise). The
@@ -44,7 +49,7 @@ fn water_only() -> Scene {
 }
 
 #[test]
-#[ignore = "7 minutes on 2 cores, and the period is 3.5 % short today (README, Breaking wave)"]
+#[ignore = "4 minutes on 2 cores, and the period is 4.2 % long today (README, Breaking wave)"]
 fn the_paddle_makes_the_incident_wave_of_the_seed() {
     let scene = water_only();
     let motion = scene.walls.iter().find_map(|w| w.motion.as_ref()).unwrap();
@@ -94,4 +99,82 @@ fn the_wave_analysis_reads_a_drifting_sine() {
     assert!((at - 1.0).abs() < 0.01, "{at}");
     assert!((height - 0.02).abs() < 0.0005, "{height}");
     assert!((period - 0.8).abs() < 0.01, "{period}");
+}
+
+/// Before the wave overturns (the first overhang of its front face is at
+/// t = 1.98 s, `tools/breaking_wave.py`; the seed's plunge is at 1.89 s).
+const SHOALING: (f64, f64) = (1.0, 1.95);
+/// After the jet has landed (at about 2.03 s; the seed's 1.98 s): an early
+/// and a late part, for the rise.
+const LANDED_EARLY: (f64, f64) = (2.05, 2.15);
+const LANDED_LATE: (f64, f64) = (2.2, 2.3);
+
+/// The full case, air and all, as `mps run` runs it, read back from its
+/// `diagnostics.csv`: the plunging jet entrains air (the count of reacting
+/// gas, the gas that liquid surrounds, rises after the jet lands) and the
+/// entrained air then rises. The rise is measured above the bed, since the
+/// bore carries its air up the 1/10 slope: the mean height of reacting gas
+/// above the bed is `reacting_y − (reacting_x − 0.2 m) / 10` (the bed is
+/// linear in x there, so the mean of the heights is the height at the
+/// mean x).
+#[test]
+#[ignore = "8 minutes on 2 cores; fails today on the rise (README, Breaking wave)"]
+fn the_plunging_jet_entrains_air_that_then_rises() {
+    let scene = Scene::load(Path::new("cases/breaking_wave.toml")).expect("the case loads");
+    let out = tempfile::tempdir().unwrap();
+    let options = mps::run::RunOptions {
+        until: scene.output.end_time,
+        out: out.path().to_path_buf(),
+        vtk_every: None,
+        vtk_format: mps::output::vtk::VtkFormat::Binary,
+        overwrite: false,
+    };
+    mps::run::run(&scene, &options, &mut |_| {}).unwrap_or_else(|e| panic!("the run: {e}"));
+    let text = std::fs::read_to_string(out.path().join("diagnostics.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let column = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (t, n, x, y) = (
+        column("time"),
+        column("n_reacting"),
+        column("reacting_x"),
+        column("reacting_y"),
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let last = rows.last().unwrap()[t];
+    assert!(last >= scene.output.end_time - 1e-9, "ended at {last} s");
+    let mean = |(a, b): (f64, f64), f: &dyn Fn(&[f64]) -> f64| {
+        let v: Vec<f64> = rows
+            .iter()
+            .filter(|r| r[t] >= a && r[t] < b)
+            .map(|r| f(r))
+            .filter(|v| v.is_finite())
+            .collect();
+        assert!(!v.is_empty(), "no samples in [{a}, {b}) s");
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    let count = |r: &[f64]| r[n];
+    let above_bed = |r: &[f64]| r[y] - 0.1 * (r[x] - 0.2).max(0.0);
+    let (before, after) = (mean(SHOALING, &count), mean(LANDED_EARLY, &count));
+    let (early, late) = (
+        mean(LANDED_EARLY, &above_bed),
+        mean(LANDED_LATE, &above_bed),
+    );
+    println!(
+        "reacting gas: {before:.2} particles on average over {SHOALING:?} s, {after:.2} over \
+         {LANDED_EARLY:?} s; its mean height above the bed {:.1} mm over {LANDED_EARLY:?} s, \
+         {:.1} mm over {LANDED_LATE:?} s",
+        1e3 * early,
+        1e3 * late
+    );
+    assert!(
+        after >= 3.0 && after >= 5.0 * before,
+        "no air entrained: {before} -> {after}"
+    );
+    assert!(
+        late > early,
+        "the entrained air does not rise: {early} -> {late} m"
+    );
 }

@@ -3,7 +3,7 @@
 breaker height and depth, the kinematic breaking check, and snapshots.
 
     mps run cases/breaking_wave.toml --vtk-ascii --vtk-every 0.02 --out out/bw
-    python3 tools/breaking_wave.py out/bw [--figure docs/img/breaking_wave.png [T ...]]
+    python3 tools/breaking_wave.py out/bw [--zoom X0 X1 Y0 Y1] [--figure PNG [T ...]]
 
 Reads `diagnostics.csv` (the gauges, the reacting-gas count) and the ASCII
 frames. Needs numpy (and matplotlib for --figure).
@@ -16,8 +16,9 @@ slope's toe at x = 0.2 m, slope 1/10):
 - the free surface at x: the highest liquid particle within l0 of x, plus
   l0/2 (the gauges' rule);
 - onset of breaking: the first frame in which the front face of the crest
-  overhangs: some column ahead of the crest holds liquid above a gap of at
-  least 3 l0 of air; the breaking point x_b is the crest's x in that frame;
+  overhangs: two neighbouring columns (2 l0 wide) ahead of the crest hold
+  liquid above a gap of at least 3 l0 of air; the breaking point x_b is the
+  crest's x in that frame;
 - breaker height H_b = crest elevation - the lowest surface within 0.3 m
   offshore of the crest; breaker depth h_b = still-water depth at x_b;
 - kinematic check: the largest horizontal velocity of the liquid within
@@ -79,18 +80,24 @@ def surface(r, kind, xs):
 
 
 def overhang(r, kind, x_crest, y_crest):
-    """x of the first column ahead of the crest where liquid near the crest
-    level hangs over >= 3 l0 of air, or None. Only gaps whose upper edge
-    is within 1 cm of the crest count (not voids by the bed)."""
+    """x of the first of two neighbouring columns ahead of the crest where
+    liquid near the crest level hangs over >= 3 l0 of air, or None. A column
+    is 2 l0 wide and two in a row must show it: the unsmoothed liquid of the
+    scene is not on a lattice, and a single column l0 wide finds gaps of
+    3 l0 inside the water now and then. Only gaps whose upper edge is within
+    1 cm of the crest count (not voids by the bed)."""
     liquid = r[kind == 0]
+    run = 0
     for x in np.arange(x_crest, x_crest + 0.15, L0):
-        col = np.sort(liquid[np.abs(liquid[:, 0] - x) < 0.5 * L0, 1])
-        if len(col) < 4:
-            continue
-        gaps = np.diff(col)
-        for k in np.nonzero(gaps >= 3 * L0)[0]:
-            if col[k + 1] > y_crest - 0.01 and len(col) - 1 - k >= 2:
-                return x
+        col = np.sort(liquid[np.abs(liquid[:, 0] - x) < L0, 1])
+        hangs = False
+        if len(col) >= 4:
+            gaps = np.diff(col)
+            hangs = any(col[k + 1] > y_crest - 0.01 and len(col) - 1 - k >= 2
+                        for k in np.nonzero(gaps >= 3 * L0)[0])
+        run = run + 1 if hangs else 0
+        if run == 2:
+            return x - L0
     return None
 
 
@@ -111,6 +118,10 @@ def main():
         sys.exit(__doc__)
     run = sys.argv[1]
     figure = sys.argv[sys.argv.index("--figure") + 1] if "--figure" in sys.argv else None
+    view = (0.5, 1.15, 0.04, 0.14)
+    if "--zoom" in sys.argv:
+        k = sys.argv.index("--zoom")
+        view = tuple(float(a) for a in sys.argv[k + 1:k + 5])
     rows = list(csv.DictReader(open(os.path.join(run, "diagnostics.csv"))))
     t = np.array([float(r["time"]) for r in rows])
     eta = np.array([float(r["eta_flat"]) for r in rows])
@@ -178,20 +189,27 @@ def main():
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
-        want = [float(a) for a in sys.argv[sys.argv.index("--figure") + 2:]] or \
-            [1.7, 1.8, 1.9, 2.0, 2.1, 2.2]
+        times = []
+        for a in sys.argv[sys.argv.index("--figure") + 2:]:
+            if a.startswith("--"):
+                break
+            times.append(float(a))
+        want = times or [1.7, 1.8, 1.9, 2.0, 2.1, 2.2]
+        x0, x1, y0, y1 = view
+        tall = (y1 - y0) / (x1 - x0) * 9 + 0.3
         chosen = [min(frames, key=lambda f: abs(f[0] - w)) for w in want]
-        fig, axes = plt.subplots(len(chosen), 1, figsize=(9, 1.7 * len(chosen)), sharex=True)
+        fig, axes = plt.subplots(len(chosen), 1, figsize=(9, tall * len(chosen)), sharex=True)
+        grow = max(1.0, 0.65 / (x1 - x0))  # bigger dots in a zoomed view
         for ax, (time, path) in zip(np.atleast_1d(axes), chosen):
             r, u, kind = read_frame(path)
             for code, colour, size in [(2, "0.5", 1), (3, "0.75", 1), (0, "tab:blue", 1.5),
                                        (1, "tab:orange", 1.5), (4, "red", 4)]:
                 m = kind == code
-                ax.scatter(r[m, 0], r[m, 1], s=size, c=colour, linewidths=0)
-            ax.set_xlim(0.5, 1.15)
-            ax.set_ylim(0.04, 0.14)
+                ax.scatter(r[m, 0], r[m, 1], s=size * grow, c=colour, linewidths=0)
+            ax.set_xlim(x0, x1)
+            ax.set_ylim(y0, y1)
             ax.set_aspect("equal")
-            ax.text(0.51, 0.125, f"t = {time:.2f} s", fontsize=9)
+            ax.text(0.01, 0.85, f"t = {time:.2f} s", fontsize=9, transform=ax.transAxes)
         np.atleast_1d(axes)[-1].set_xlabel("x [m]  (water blue, air orange, reacting air red, walls grey)")
         fig.savefig(figure, dpi=110, bbox_inches="tight")
         print(f"wrote {figure}")

@@ -117,6 +117,7 @@ fn settings(w: &mut Writer, s: &SolverSettings) {
         clamp_negative_pressure,
         gradient,
         velocity_smoothing,
+        gas_velocity_smoothing,
         domain_margin,
         reorder_interval,
     } = *s;
@@ -152,6 +153,7 @@ fn settings(w: &mut Writer, s: &SolverSettings) {
         GradientForm::Own => 1,
     });
     w.f64(velocity_smoothing);
+    w.f64(gas_velocity_smoothing);
     w.f64(domain_margin);
     w.u64(reorder_interval);
 }
@@ -488,6 +490,7 @@ fn read_settings(r: &mut Reader) -> Result<SolverSettings> {
             c => return Err(format!("solver.gradient: unknown code {c}")),
         },
         velocity_smoothing: f(r, "velocity_smoothing")?,
+        gas_velocity_smoothing: f(r, "gas_velocity_smoothing")?,
         domain_margin: f(r, "domain_margin")?,
         reorder_interval: r.u64("solver.reorder_interval")?,
     })

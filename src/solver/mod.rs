@@ -378,7 +378,7 @@ impl Solver {
             );
         }
         gradient::apply_correction(self, dt);
-        if self.settings.velocity_smoothing > 0.0 {
+        if smoothing::is_on(self) {
             smoothing::apply(self);
         }
         self.lap(t, |s| &mut s.correction);

@@ -49,10 +49,16 @@ pub struct SolverSettings {
     pub clamp_negative_pressure: bool,
     /// Reference pressure in the gradient.
     pub gradient: GradientForm,
-    /// Velocity smoothing ε (XSPH, Monaghan 1989) applied after each step:
-    /// `u_i += ε Σ_j (u_j − u_i) w_ij / n0` over liquid neighbours within the
-    /// density radius. 0 turns it off. See the README for why it is on.
+    /// Velocity smoothing ε of the liquid (XSPH, Monaghan 1989) applied
+    /// after each step: `u_i += ε Σ_j (u_j − u_i) w_ij / n0` over liquid
+    /// neighbours within the density radius. 0 turns it off. See the README
+    /// for why it is on by default, and why the breaking wave turns it off.
     pub velocity_smoothing: f64,
+    /// The same smoothing for gas particles, over gas neighbours. Separate
+    /// from the liquid's because a scene may leave its liquid unsmoothed
+    /// (the breaking wave) while its light, lightly constrained gas still
+    /// needs it.
+    pub gas_velocity_smoothing: f64,
     /// Particles farther than this from the domain box, in l0, end the run.
     pub domain_margin: f64,
     /// Steps between renumberings of the particles in cell order (from the
@@ -85,6 +91,7 @@ impl Default for SolverSettings {
             clamp_negative_pressure: true,
             gradient: GradientForm::MinNeighbour,
             velocity_smoothing: 0.3,
+            gas_velocity_smoothing: 0.3,
             domain_margin: 0.0,
             reorder_interval: 0,
         }
@@ -461,6 +468,9 @@ impl SolverSettings {
         }
         if !(0.0..=1.0).contains(&self.velocity_smoothing) {
             return Err(("velocity_smoothing", "must lie in [0, 1]".into()));
+        }
+        if !(0.0..=1.0).contains(&self.gas_velocity_smoothing) {
+            return Err(("gas_velocity_smoothing", "must lie in [0, 1]".into()));
         }
         if !(self.domain_margin >= 0.0 && self.domain_margin.is_finite()) {
             return Err(("domain_margin", "must be zero or positive".into()));

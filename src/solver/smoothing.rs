@@ -1,7 +1,8 @@
 //! Velocity smoothing (XSPH, Monaghan 1989), the last pass of a step.
 //!
 //! `u_i += ε Σ_j (u_j − u_i) w_ij / n0` over neighbours of the same phase
-//! within the density radius. The pair terms are antisymmetric, so momentum is conserved;
+//! within the density radius, with its own ε for each phase
+//! (`velocity_smoothing`, `gas_velocity_smoothing`). The pair terms are antisymmetric, so momentum is conserved;
 //! what it removes is particle-scale velocity noise. Plain MPS in a tank at
 //! rest grows such noise into circulation cells at the corners where the free
 //! surface meets a wall (measured: 0.1 m/s after 0.3 s in 0.15 m of water);
@@ -11,23 +12,37 @@
 //! surface particles; the walls only seed it (README, "Why velocity
 //! smoothing"). It acts like an artificial kinematic
 //! viscosity of about `ε λ / (2 D0 Δt)`, which is why the README reports the
-//! dam-break front with and without it.
+//! dam-break front with and without it. The breaking wave leaves its liquid
+//! unsmoothed: that viscosity is what kept its crest from overturning
+//! (README, "Breaking wave").
 
 use super::Solver;
 use crate::kernel::weight;
-use crate::particles::Vec2;
+use crate::particles::{Kind, Vec2};
 use rayon::prelude::*;
 
+/// Whether the pass has anything to do: a phase present with a non-zero ε.
+pub(super) fn is_on(s: &Solver) -> bool {
+    s.settings.velocity_smoothing > 0.0
+        || (s.gas.is_some() && s.settings.gas_velocity_smoothing > 0.0)
+}
+
 pub(super) fn apply(s: &mut Solver) {
-    let epsilon = s.settings.velocity_smoothing;
     let p = &s.particles;
     let re = s.kernels.density.re;
-    let scale = epsilon / s.kernels.density.n0;
+    let n0 = s.kernels.density.n0;
+    let liquid_scale = s.settings.velocity_smoothing / n0;
+    let gas_scale = s.settings.gas_velocity_smoothing / n0;
     let neighbours = &s.neighbours;
     s.scratch.par_iter_mut().enumerate().for_each(|(i, du)| {
         *du = Vec2::zeros();
         let phase = p.kind[i];
-        if !phase.is_fluid() {
+        let scale = match phase {
+            Kind::Liquid => liquid_scale,
+            Kind::Gas => gas_scale,
+            _ => 0.0,
+        };
+        if scale == 0.0 {
             return;
         }
         let (ri, ui) = (p.position[i], p.velocity[i]);

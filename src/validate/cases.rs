@@ -220,12 +220,7 @@ pub const CASES: [Case; 7] = [
         name: "breaking_wave",
         error: "height of the first full wave at gauge eta_flat vs 1.96 cm (no air)",
         bound: 0.10,
-        known: "Why: not known yet. What is lost is the crest, not the trough: at 6 mm the troughs \
-                at the gauge are as deep as at 2 mm (7.01 and 6.68 cm against 7.13 and 6.56 cm) \
-                while the crests are 0.4-0.9 cm lower. Below 4 mm the error does fall: the same \
-                water-only scene run with `mps run` at 3 mm makes a first full wave of 1.49 cm \
-                (-24 %), and the reference test at 2 mm one of 2.07 cm (+5.6 %); the crest's \
-                1 cm above the still level spans three spacings there.",
+        known: "",
         full: Plan {
             spacings: &[0.006, 0.005, 0.004],
             variant_spacings: 1,

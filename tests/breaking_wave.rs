@@ -16,8 +16,9 @@
 //! particle scale and the crest's time moves by tens of milliseconds from
 //! one run to another: `mps run` of the same water, whose steps end on other
 //! times than this test's samples, gives 0.780 s and 2.17 cm. Run it with
-//! `cargo test --release --test breaking_wave -- --ignored --nocapture`.
-//! The second test runs the full case with its air (about 8 minutes).
+//! `cargo test --release --test breaking_wave -- --ignored the_paddle
+//! --nocapture`. The second test runs the full case with its air (about 8
+//! minutes; `-- --ignored the_plunging`).
 //!
 //! The incident wave is read off the gauge `eta_flat` (x = 0.1 m), sampled
 //! every 5 ms and smoothed over five samples (particle-scale noise). The

@@ -47,26 +47,31 @@ fn moved_apart(a: &[(Kind, Vec2)], b: &[(Kind, Vec2)], kind: Kind) -> usize {
         .count()
 }
 
+/// Steps with both ε at 0.3 and with `unsmoothed` taking its ε to 0:
+/// most of its particles must move otherwise, and none of `other`'s.
+fn only_one_phase_changes(unsmoothed: Kind, other: Kind) {
+    let (liquid, gas) = if unsmoothed == Kind::Liquid {
+        (0.0, 0.3)
+    } else {
+        (0.3, 0.0)
+    };
+    let (smoothed, changed) = (one_step(0.3, 0.3), one_step(liquid, gas));
+    let count = smoothed.iter().filter(|(k, _)| *k == unsmoothed).count();
+    assert!(
+        moved_apart(&smoothed, &changed, unsmoothed) > count / 2,
+        "the smoothing of {unsmoothed:?} did nothing"
+    );
+    assert_eq!(moved_apart(&smoothed, &changed, other), 0);
+}
+
 #[test]
 fn the_liquids_epsilon_changes_only_the_liquid() {
-    let (smoothed, unsmoothed) = (one_step(0.3, 0.3), one_step(0.0, 0.3));
-    let liquid = smoothed.iter().filter(|(k, _)| *k == Kind::Liquid).count();
-    assert!(
-        moved_apart(&smoothed, &unsmoothed, Kind::Liquid) > liquid / 2,
-        "the liquid's smoothing did nothing"
-    );
-    assert_eq!(moved_apart(&smoothed, &unsmoothed, Kind::Gas), 0);
+    only_one_phase_changes(Kind::Liquid, Kind::Gas);
 }
 
 #[test]
 fn the_gass_epsilon_changes_only_the_gas() {
-    let (smoothed, unsmoothed) = (one_step(0.3, 0.3), one_step(0.3, 0.0));
-    let gas = smoothed.iter().filter(|(k, _)| *k == Kind::Gas).count();
-    assert!(
-        moved_apart(&smoothed, &unsmoothed, Kind::Gas) > gas / 2,
-        "the gas's smoothing did nothing"
-    );
-    assert_eq!(moved_apart(&smoothed, &unsmoothed, Kind::Liquid), 0);
+    only_one_phase_changes(Kind::Gas, Kind::Liquid);
 }
 
 #[test]

@@ -30,6 +30,7 @@
 //! piles up on the beach: the level at the gauge falls by about 5 mm over
 //! the run), and its period the time to the next crest.
 
+use mps::output::csv::CsvTable;
 use mps::scene::Scene;
 use mps::solver::Solver;
 use mps::validate::measure::{crests_and_troughs, first_full_wave, gauge_record, without_air};
@@ -109,13 +110,16 @@ const SHOALING: (f64, f64) = (1.0, 1.95);
 /// and a late part, for the rise.
 const LANDED_EARLY: (f64, f64) = (2.05, 2.15);
 const LANDED_LATE: (f64, f64) = (2.2, 2.3);
+/// The case's bed: flat to the toe of the slope \[m\], then rising 1 in 10.
+const TOE: f64 = 0.2;
+const SLOPE: f64 = 0.1;
 
 /// The full case, air and all, as `mps run` runs it, read back from its
 /// `diagnostics.csv`: the plunging jet entrains air (the count of reacting
 /// gas, the gas that liquid surrounds, rises after the jet lands) and the
 /// entrained air then rises. The rise is measured above the bed, since the
 /// bore carries its air up the 1/10 slope: the mean height of reacting gas
-/// above the bed is `reacting_y − (reacting_x − 0.2 m) / 10` (the bed is
+/// above the bed is `reacting_y − SLOPE (reacting_x − TOE)` (the bed is
 /// linear in x there, so the mean of the heights is the height at the
 /// mean x).
 #[test]
@@ -131,19 +135,15 @@ fn the_plunging_jet_entrains_air_that_then_rises() {
         overwrite: false,
     };
     mps::run::run(&scene, &options, &mut |_| {}).unwrap_or_else(|e| panic!("the run: {e}"));
-    let text = std::fs::read_to_string(out.path().join("diagnostics.csv")).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let column = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let csv = CsvTable::load(&out.path().join("diagnostics.csv")).expect("the diagnostics");
+    let column = |name: &str| csv.columns().iter().position(|h| h == name).unwrap();
     let (t, n, x, y) = (
         column("time"),
         column("n_reacting"),
         column("reacting_x"),
         column("reacting_y"),
     );
-    let rows: Vec<Vec<f64>> = lines
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-        .collect();
+    let rows: Vec<&[f64]> = (0..csv.rows()).map(|i| csv.row(i)).collect();
     let last = rows.last().unwrap()[t];
     assert!(last >= scene.output.end_time - 1e-9, "ended at {last} s");
     let mean = |(a, b): (f64, f64), f: &dyn Fn(&[f64]) -> f64| {
@@ -157,7 +157,7 @@ fn the_plunging_jet_entrains_air_that_then_rises() {
         v.iter().sum::<f64>() / v.len() as f64
     };
     let count = |r: &[f64]| r[n];
-    let above_bed = |r: &[f64]| r[y] - 0.1 * (r[x] - 0.2).max(0.0);
+    let above_bed = |r: &[f64]| r[y] - SLOPE * (r[x] - TOE).max(0.0);
     let (before, after) = (mean(SHOALING, &count), mean(LANDED_EARLY, &count));
     let (early, late) = (
         mean(LANDED_EARLY, &above_bed),

@@ -2,8 +2,9 @@
 //!
 //! `u_i += ε Σ_j (u_j − u_i) w_ij / n0` over neighbours of the same phase
 //! within the density radius, with its own ε for each phase
-//! (`velocity_smoothing`, `gas_velocity_smoothing`). The pair terms are antisymmetric, so momentum is conserved;
-//! what it removes is particle-scale velocity noise. Plain MPS in a tank at
+//! (`velocity_smoothing`, `gas_velocity_smoothing`). The pair terms are
+//! antisymmetric, so momentum is conserved; what it removes is
+//! particle-scale velocity noise. Plain MPS in a tank at
 //! rest grows such noise into circulation cells at the corners where the free
 //! surface meets a wall (measured: 0.1 m/s after 0.3 s in 0.15 m of water);
 //! this pass keeps it below 2 mm/s. The growth is the scheme's own (the

@@ -28,6 +28,7 @@
 //! the reading least.
 
 use mps::output::csv::CsvTable;
+use mps::particles::Kind;
 use mps::scene::Scene;
 use mps::solver::Solver;
 use mps::validate::measure::{after_the_ramp, first_full_wave, gauge_record, without_air};
@@ -142,23 +143,29 @@ fn the_wave_analysis_times_a_steep_front_at_its_crossings() {
 const SHOALING: (f64, f64) = (1.0, 1.95);
 /// Just after the jet has landed (at about 2.03 s; the seed's 1.98 s): the
 /// gas that is reacting (liquid surrounds it) at any step of this window is
-/// the air the jet entrained.
+/// the air the jet entrained, and the liquid within [`AROUND`] of it then
+/// is the water it was entrained into.
 const ENTRAINED: (f64, f64) = (2.03, 2.08);
+/// The reach of "around" the entrained air, in l0.
+const AROUND: f64 = 3.0;
 /// The case's bed: flat to the toe of the slope \[m\], then rising 1 in 10.
 const TOE: f64 = 0.2;
 const SLOPE: f64 = 0.1;
 
 /// The full case, air and all, as `mps run` runs it. The plunging jet
 /// entrains air: the count of reacting gas in `diagnostics.csv` rises after
-/// the jet lands. The entrained air then rises: the particles that were
-/// reacting just after the landing, followed by their ids to the end of the
-/// run, end higher above the bed than they were (above the bed, since the
-/// bore carries its air up the 1/10 slope: their elevation rises with the
-/// bed under them without rising through the water).
+/// the jet lands. The entrained air then rises through the water: followed
+/// by their ids to the end of the run, the particles that were reacting
+/// just after the landing gain at least l0 in height above the bed on the
+/// water they were entrained into. Measured against that water, not the
+/// bed: the bore carries both up the 1/10 slope and thins as it runs up, so
+/// a height above the bed falls with the water around it while the air
+/// rises through it (both figures are printed; README, "Breaking wave").
 #[test]
-#[ignore = "8 minutes on 2 cores; fails today on the rise (README, Breaking wave)"]
+#[ignore = "7 minutes on 2 cores; fails today on the rise (README, Breaking wave)"]
 fn the_plunging_jet_entrains_air_that_then_rises() {
     let scene = Scene::load(Path::new("cases/breaking_wave.toml")).expect("the case loads");
+    let l0 = scene.spacing;
     let out = tempfile::tempdir().unwrap();
     let options = mps::run::RunOptions {
         until: scene.output.end_time,
@@ -167,37 +174,44 @@ fn the_plunging_jet_entrains_air_that_then_rises() {
         vtk_format: mps::output::vtk::VtkFormat::Binary,
         overwrite: false,
     };
-    let mut entrained: BTreeSet<u32> = BTreeSet::new();
+    let (mut air, mut water): (BTreeSet<u32>, BTreeSet<u32>) = Default::default();
     let mut track: Vec<Tracked> = Vec::new();
     let mut follow = |solver: &Solver| {
         let t = solver.time;
         let p = &solver.particles;
         if t >= ENTRAINED.0 && t < ENTRAINED.1 {
-            entrained.extend(
+            let reacting: Vec<usize> = (0..p.len()).filter(|&i| solver.is_reacting(i)).collect();
+            let reach = AROUND * l0;
+            air.extend(reacting.iter().map(|&i| p.id[i]));
+            water.extend(
                 (0..p.len())
-                    .filter(|&i| solver.is_reacting(i))
-                    .map(|i| p.id[i]),
+                    .filter(|&j| {
+                        p.kind[j] == Kind::Liquid
+                            && reacting
+                                .iter()
+                                .any(|&i| (p.position[j] - p.position[i]).norm() < reach)
+                    })
+                    .map(|j| p.id[j]),
             );
         }
         let due = ENTRAINED.1 + 0.01 * track.len() as f64;
-        if t < due - 1e-9 || entrained.is_empty() {
+        if t < due - 1e-9 || air.is_empty() {
             return;
         }
         let index = p.index_by_id();
-        let mut sum = Tracked::default();
-        for &id in &entrained {
-            let i = index[id as usize];
+        let mean = |ids: &BTreeSet<u32>, f: &dyn Fn(usize) -> f64| {
+            ids.iter().map(|&id| f(index[id as usize])).sum::<f64>() / ids.len() as f64
+        };
+        let above_bed = |i: usize| {
             let r = p.position[i];
-            sum.elevation += r.y;
-            sum.above_bed += r.y - SLOPE * (r.x - TOE).max(0.0);
-            sum.reacting += f64::from(u8::from(solver.is_reacting(i)));
-        }
-        let n = entrained.len() as f64;
+            r.y - SLOPE * (r.x - TOE).max(0.0)
+        };
         track.push(Tracked {
             time: t,
-            elevation: sum.elevation / n,
-            above_bed: sum.above_bed / n,
-            reacting: sum.reacting / n,
+            elevation: mean(&air, &|i| p.position[i].y),
+            above_bed: mean(&air, &above_bed),
+            water_above_bed: mean(&water, &above_bed),
+            reacting: mean(&air, &|i| f64::from(u8::from(solver.is_reacting(i)))),
         });
     };
     mps::run::run(&scene, &options, &mut follow).unwrap_or_else(|e| panic!("the run: {e}"));
@@ -218,16 +232,22 @@ fn the_plunging_jet_entrains_air_that_then_rises() {
     let (before, after) = (mean_count(SHOALING), mean_count(ENTRAINED));
     println!(
         "reacting gas: {before:.2} particles on average over {SHOALING:?} s, {after:.2} over \
-         {ENTRAINED:?} s; {} particles entrained",
-        entrained.len()
+         {ENTRAINED:?} s; {} particles entrained into {} of water",
+        air.len(),
+        water.len()
     );
-    println!("t s; the entrained air's mean elevation, height above the bed [mm]; share reacting:");
+    println!(
+        "t s; the entrained air's mean elevation, height above the bed, that of its water, \
+         the difference [mm]; share reacting:"
+    );
     for k in &track {
         println!(
-            "  {:.3} {:.2} {:.2} {:.2}",
+            "  {:.3} {:.2} {:.2} {:.2} {:+.2} {:.2}",
             k.time,
             1e3 * k.elevation,
             1e3 * k.above_bed,
+            1e3 * k.water_above_bed,
+            1e3 * k.over_water(),
             k.reacting
         );
     }
@@ -237,20 +257,24 @@ fn the_plunging_jet_entrains_air_that_then_rises() {
     );
     // The first and the last 50 ms of the track, for the jitter of a few
     // dozen particles.
-    let mean_above =
-        |part: &[Tracked]| part.iter().map(|k| k.above_bed).sum::<f64>() / part.len() as f64;
-    let (early, late) = (
-        mean_above(&track[..5]),
-        mean_above(&track[track.len() - 5..]),
+    let mean_of = |part: &[Tracked], f: fn(&Tracked) -> f64| {
+        part.iter().map(f).sum::<f64>() / part.len() as f64
+    };
+    let (early, late) = (&track[..5], &track[track.len() - 5..]);
+    let (early_over, late_over) = (
+        mean_of(early, Tracked::over_water),
+        mean_of(late, Tracked::over_water),
     );
     println!(
-        "height above the bed: {:.2} mm, then {:.2} mm",
-        1e3 * early,
-        1e3 * late
+        "height above the bed: {:.2} mm, then {:.2} mm; over its water: {:+.2} mm, then {:+.2} mm",
+        1e3 * mean_of(early, |k| k.above_bed),
+        1e3 * mean_of(late, |k| k.above_bed),
+        1e3 * early_over,
+        1e3 * late_over
     );
     assert!(
-        late > early,
-        "the entrained air does not rise: {early} -> {late} m"
+        late_over >= early_over + l0,
+        "the entrained air does not rise through its water: {early_over} -> {late_over} m"
     );
 }
 
@@ -262,6 +286,15 @@ struct Tracked {
     elevation: f64,
     /// Height above the bed \[m\].
     above_bed: f64,
+    /// Height above the bed of the water the air was entrained into \[m\].
+    water_above_bed: f64,
     /// Share of the particles reacting.
     reacting: f64,
+}
+
+impl Tracked {
+    /// How far the air is above its water (a mean of heights above the bed) \[m\].
+    fn over_water(&self) -> f64 {
+        self.above_bed - self.water_above_bed
+    }
 }

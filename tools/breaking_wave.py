@@ -23,7 +23,9 @@ slope's toe at x = 0.2 m, slope 1/10):
 - onset of breaking: the first frame in which the front face of the crest
   overhangs: two neighbouring columns (2 l0 wide) ahead of the crest hold
   liquid above a gap of at least 3 l0 of air; the breaking point x_b is the
-  crest's x in that frame;
+  crest's x in that frame (every later frame where it overhangs is listed
+  too: a crest that entrains air as it spills overhangs before its front
+  turns over);
 - breaker height H_b = crest elevation - the lowest surface within 0.3 m
   offshore of the crest; breaker depth h_b = still-water depth at x_b;
 - kinematic check: the largest horizontal velocity of the liquid within
@@ -165,7 +167,7 @@ def main():
     frames = frame_times(run)
     xs = np.arange(0.3, 1.3, L0)
     track = []
-    onset = None
+    overhangs = []
     for time, path in frames:
         r, u, kind = read_frame(path)
         eta_x = surface(r, kind, xs)
@@ -176,8 +178,8 @@ def main():
         back = np.where(xs >= x_c - 0.3)[0][0]
         trough = np.nanmin(eta_x[back:k + 1])
         track.append((time, x_c, y_c, u_crest, trough))
-        if onset is None and time > 0.5 and overhang(r, kind, x_c, y_c) is not None:
-            onset = len(track) - 1
+        if time > 0.5 and overhang(r, kind, x_c, y_c) is not None:
+            overhangs.append(len(track) - 1)
     print("crest on the slope (x > 0.3 m): t, x_c, crest elevation, trough behind, "
           "crest speed c, crest particle u, u/c")
     best = None
@@ -198,14 +200,15 @@ def main():
     if best:
         print(f"largest u/c = {best[0]:.2f} at t = {best[1]:.2f} s, x = {best[2]:.3f} m "
               f"(wave height {100 * best[3]:.2f} cm, still depth {100 * best[4]:.2f} cm)")
-    if onset is None:
+    if not overhangs:
         print("no overturning: no frame has liquid hanging over air ahead of the crest")
-    else:
+    for n, onset in enumerate(overhangs):
         t1, x1, y1, u1, tr1 = track[onset]
         window = np.array([(tr[0], tr[1]) for tr in track[max(0, onset - 4):onset + 1]])
         c = np.polyfit(window[:, 0], window[:, 1], 1)[0]
         hb, db = y1 - tr1, still_depth(x1)
-        print(f"onset of breaking (front face overhangs) at t = {t1:.3f} s, x_b = {x1:.3f} m")
+        what = "onset of breaking (front face overhangs)" if n == 0 else "front face overhangs again"
+        print(f"{what} at t = {t1:.3f} s, x_b = {x1:.3f} m")
         print(f"  H_b = {100 * hb:.2f} cm, h_b = {100 * db:.2f} cm, H_b/h_b = {hb / db:.2f}")
         print(f"  c = {c:.3f} m/s, crest particle u = {u1:.3f} m/s, u/c = {u1 / c:.2f}")
     peak = int(np.argmax(reacting))

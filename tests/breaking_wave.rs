@@ -53,7 +53,7 @@ fn water_only() -> Scene {
 }
 
 #[test]
-#[ignore = "5 minutes on 2 cores (README, Breaking wave)"]
+#[ignore = "4 minutes on 2 cores; fails today on the period by 0.1 % (README, Incident wave)"]
 fn the_paddle_makes_the_incident_wave_of_the_seed() {
     let scene = water_only();
     let mut solver = Solver::from_scene(&scene).expect("the case builds");
@@ -162,7 +162,7 @@ const SLOPE: f64 = 0.1;
 /// a height above the bed falls with the water around it while the air
 /// rises through it (both figures are printed; README, "Breaking wave").
 #[test]
-#[ignore = "7 minutes on 2 cores; fails today on the rise (README, Breaking wave)"]
+#[ignore = "7 minutes on 2 cores (README, Breaking wave)"]
 fn the_plunging_jet_entrains_air_that_then_rises() {
     let scene = Scene::load(Path::new("cases/breaking_wave.toml")).expect("the case loads");
     let l0 = scene.spacing;

@@ -61,8 +61,9 @@ pub(super) fn free_surface(s: &mut Solver) {
     });
     // A surface liquid particle bordering a sealed gas body takes the body's
     // pressure (the pocket pushes back); one next to reacting gas keeps its
-    // previous pressure as the Dirichlet value: dropping it to 0 against the
-    // reaction of the gas would be a pressure jump the interface does not have.
+    // previous pressure as the Dirichlet value, since dropping it to 0
+    // against the reaction of the gas would be a pressure jump the interface
+    // does not have; see [`pressure_beside_reacting_gas`] for its bound.
     let sealed = s.two_phase.sealed_gas_pressure
         && s.two_phase.coupling == super::settings::Coupling::Improved;
     let (p, re) = (&s.particles, s.kernels.density.re);
@@ -89,7 +90,39 @@ pub(super) fn free_surface(s: &mut Solver) {
                         && (p.position[j as usize] - p.position[i]).norm_squared() < re * re
                 })
             {
-                *d = p.pressure[i];
+                *d = pressure_beside_reacting_gas(i, p, neighbours, role, re);
             }
         });
+}
+
+/// The Dirichlet value of surface liquid particle `i` next to reacting gas:
+/// its previous pressure, but no more than the mean previous pressure of the
+/// liquid-stage unknowns within `re` of it (liquid, wall and reacting gas),
+/// and 0 if there are none (a drop in the air). Unbounded, a particle that
+/// was pressed at the last step, where a jet lands, kept that pressure for
+/// as long as it stayed on the surface: in the breaking wave 2–14 kPa for
+/// tens of steps, where the bed is at 0.9 kPa, driving the particles around
+/// it until the run diverged (README, "Stability").
+fn pressure_beside_reacting_gas(
+    i: usize,
+    p: &crate::particles::Particles,
+    neighbours: &crate::neighbours::NeighbourList,
+    role: &[PressureRole],
+    re: f64,
+) -> f64 {
+    let (mut sum, mut count) = (0.0, 0usize);
+    for &j in neighbours.near(i) {
+        let j = j as usize;
+        if role[j] == PressureRole::Unknown
+            && (p.position[j] - p.position[i]).norm_squared() < re * re
+        {
+            sum += p.pressure[j];
+            count += 1;
+        }
+    }
+    if count == 0 {
+        0.0
+    } else {
+        (sum / count as f64).min(p.pressure[i])
+    }
 }

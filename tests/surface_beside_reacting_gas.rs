@@ -5,7 +5,7 @@
 //! the bound, a particle pressed hard at one step (where a jet lands) kept
 //! that pressure for as long as it stayed on the surface, 2–14 kPa over tens
 //! of steps in the breaking wave, and drove the run to diverge (README,
-//! "Breaking wave").
+//! "Stability").
 
 use mps::particles::{Kind, Vec2};
 use mps::pressure::PressureRole;

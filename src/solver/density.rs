@@ -9,7 +9,8 @@
 
 use super::Solver;
 use crate::kernel::density_and_count;
-use crate::particles::Kind;
+use crate::neighbours::NeighbourList;
+use crate::particles::{Kind, Particles};
 use crate::pressure::PressureRole;
 use rayon::prelude::*;
 
@@ -85,44 +86,48 @@ pub(super) fn free_surface(s: &mut Solver) {
             {
                 *d = pocket;
             } else if p.kind[i] == Kind::Liquid
-                && neighbours.near(i).iter().any(|&j| {
-                    reacting[j as usize]
-                        && (p.position[j as usize] - p.position[i]).norm_squared() < re * re
-                })
+                && let Some(value) =
+                    pressure_beside_reacting_gas(i, p, neighbours, role, reacting, re)
             {
-                *d = pressure_beside_reacting_gas(i, p, neighbours, role, re);
+                *d = value;
             }
         });
 }
 
-/// The Dirichlet value of surface liquid particle `i` next to reacting gas:
-/// its previous pressure, but no more than the mean previous pressure of the
-/// liquid-stage unknowns within `re` of it (liquid, wall and reacting gas),
-/// and 0 if there are none (a drop in the air). Unbounded, a particle that
-/// was pressed at the last step, where a jet lands, kept that pressure for
-/// as long as it stayed on the surface: in the breaking wave 2–14 kPa for
-/// tens of steps, where the bed is at 0.9 kPa, driving the particles around
-/// it until the run diverged (README, "Stability").
+/// The Dirichlet value of surface liquid particle `i` if reacting gas lies
+/// within `re` of it (`None` otherwise): its previous pressure, but no more
+/// than the mean previous pressure of the liquid-stage unknowns within `re`
+/// (liquid, wall and reacting gas), and 0 if there are none (a drop in the
+/// air). Unbounded, a particle that was pressed at the last step, where a
+/// jet lands, kept that pressure for as long as it stayed on the surface: in
+/// the breaking wave 2–14 kPa for tens of steps, where the bed is at
+/// 0.9 kPa, driving the particles around it until the run diverged (README,
+/// "Stability"). One pass over the neighbours finds both.
 fn pressure_beside_reacting_gas(
     i: usize,
-    p: &crate::particles::Particles,
-    neighbours: &crate::neighbours::NeighbourList,
+    p: &Particles,
+    neighbours: &NeighbourList,
     role: &[PressureRole],
+    reacting: &[bool],
     re: f64,
-) -> f64 {
-    let (mut sum, mut count) = (0.0, 0usize);
+) -> Option<f64> {
+    let (mut beside_reacting, mut sum, mut count) = (false, 0.0, 0usize);
     for &j in neighbours.near(i) {
         let j = j as usize;
-        if role[j] == PressureRole::Unknown
-            && (p.position[j] - p.position[i]).norm_squared() < re * re
-        {
+        if (p.position[j] - p.position[i]).norm_squared() >= re * re {
+            continue;
+        }
+        beside_reacting |= reacting[j];
+        if role[j] == PressureRole::Unknown {
             sum += p.pressure[j];
             count += 1;
         }
     }
-    if count == 0 {
-        0.0
-    } else {
-        (sum / count as f64).min(p.pressure[i])
-    }
+    beside_reacting.then(|| {
+        if count == 0 {
+            0.0
+        } else {
+            (sum / count as f64).min(p.pressure[i])
+        }
+    })
 }

@@ -12,26 +12,31 @@
 //!
 //! The run is `#[ignore]`d: it takes about 5 minutes on the 2-core machine,
 //! which would nearly double the suite. Run it with `cargo test --release
-//! --test breaking_wave -- --ignored the_paddle --nocapture` (2026-12-22:
-//! 2.00 cm, +2.1 %, and 0.783 s, +0.8 %). The second test runs the full
+//! --test breaking_wave -- --ignored the_paddle --nocapture` (README,
+//! "Incident wave", for today's figures). The second test runs the full
 //! case with its air (about 8 minutes; `-- --ignored the_plunging`).
 //!
 //! The incident wave is read off the gauge `eta_flat` (x = 0.1 m, a disc
 //! of 3 l0, `src/probes/wave_gauge.rs`), sampled every 5 ms, by
-//! [`first_full_wave`]: the first full wave is the first crest that reaches
-//! the gauge half a period after the paddle's ramp has ended (the earlier
-//! one was made during the ramp). Its height is the crest minus the mean of
-//! the troughs before and after it, which cancels a steady drift of the
-//! mean level (the water piles up on the beach: the level at the gauge
-//! falls by about 5 mm over the run); its period runs from the up-crossing
-//! before that crest to the next, where the rough unsmoothed surface moves
-//! the reading least.
+//! [`incident_wave`]: the full waves are the crests that reach the gauge
+//! half a period after the paddle's ramp has ended (the earlier one was
+//! made during the ramp) with a whole trough on either side. Their height
+//! is the mean over them of crest minus the mean of the troughs before and
+//! after, which cancels a steady drift of the mean level (the water piles
+//! up on the beach: the level at the gauge falls by about 5 mm over the
+//! run). Their period is the record's peak period: that of the periodic
+//! wave (a fundamental and two harmonics, with a drifting mean level) that
+//! fits the record after the ramp best. One wave's reading scattered
+//! between realizations of the run as widely as the bounds; the first two
+//! waves scatter half as much in height, and the whole record a third as
+//! much in period (README).
 
 use mps::output::csv::CsvTable;
 use mps::particles::Kind;
 use mps::scene::Scene;
 use mps::solver::Solver;
-use mps::validate::measure::{after_the_ramp, first_full_wave, gauge_record, without_air};
+use mps::validate::measure::{after_the_ramp, gauge_record, without_air};
+use mps::validate::wave_record::{first_full_wave, incident_wave, peak_period};
 use std::collections::BTreeSet;
 use std::path::Path;
 
@@ -39,9 +44,12 @@ const TARGET_HEIGHT: f64 = 0.0196;
 const TARGET_PERIOD: f64 = 0.777;
 /// Gauge samples are taken this often \[s\].
 const SAMPLE: f64 = 0.005;
-/// The record: the first full wave's crest passes at about 0.87 s, the next
-/// at 1.68 s, which the record must see fall back below its mean (1.9 s).
-const RECORD: f64 = 2.0;
+/// The record: the crests of the first two full waves pass at about 0.87 s
+/// and 1.68 s; the trough after the second is whole once the record rises
+/// back through its mean, at about 2.25 s.
+const RECORD: f64 = 2.4;
+/// The full waves the record must hold.
+const WAVES: usize = 2;
 
 /// The case with its air regions left out.
 fn water_only() -> Scene {
@@ -53,22 +61,32 @@ fn water_only() -> Scene {
 }
 
 #[test]
-#[ignore = "4 minutes on 2 cores; fails today on the period by 0.1 % (README, Incident wave)"]
+#[ignore = "5 minutes on 2 cores (README, Incident wave)"]
 fn the_paddle_makes_the_incident_wave_of_the_seed() {
     let scene = water_only();
     let mut solver = Solver::from_scene(&scene).expect("the case builds");
     let (time, eta) = gauge_record(&scene, &mut solver, "eta_flat", RECORD, SAMPLE, |_| {})
         .unwrap_or_else(|e| panic!("diverged: {e}"));
-    let wave =
-        first_full_wave(&time, &eta, after_the_ramp(&scene)).expect("a full wave passed the gauge");
-    let (height, period) = (wave.height, wave.period.expect("the next crest passed too"));
+    let incident = incident_wave(&time, &eta, after_the_ramp(&scene))
+        .expect("a full wave and its period passed the gauge");
+    for wave in &incident.waves {
+        println!(
+            "full wave, crest at t = {:.3} s: height {:.2} cm, zero-up-crossing period {}",
+            wave.crest_time,
+            100.0 * wave.height,
+            wave.period.map_or("-".into(), |p| format!("{p:.3} s"))
+        );
+    }
+    let (height, period) = (incident.height, incident.period.expect("a peak period"));
     println!(
-        "first full wave, crest at t = {:.3} s: height {:.2} cm ({:+.1} %), period {period:.3} s ({:+.1} %)",
-        wave.crest_time,
+        "incident wave over {} full waves: height {:.2} cm ({:+.1} %), \
+         peak period {period:.4} s ({:+.2} %)",
+        incident.waves.len(),
         100.0 * height,
         100.0 * (height / TARGET_HEIGHT - 1.0),
         100.0 * (period / TARGET_PERIOD - 1.0)
     );
+    assert_eq!(incident.waves.len(), WAVES, "full waves in the record");
     assert!(
         (height / TARGET_HEIGHT - 1.0).abs() <= 0.10,
         "incident height {height} m"
@@ -106,15 +124,6 @@ fn the_wave_analysis_times_a_steep_front_at_its_crossings() {
     // by a millimetre: the crest-to-crest time moves, the up-crossings do not.
     let (period, height) = (0.8, 0.02);
     let time: Vec<f64> = (0..500).map(|k| k as f64 * SAMPLE).collect();
-    let shape = |t: f64| {
-        let phase = (t / period).fract();
-        let rise = 1.0 / 3.0;
-        if phase < rise {
-            -(std::f64::consts::PI * phase / rise).cos()
-        } else {
-            (std::f64::consts::PI * (phase - rise) / (1.0 - rise)).cos()
-        }
-    };
     let eta: Vec<f64> = time
         .iter()
         .map(|&t| {
@@ -124,7 +133,7 @@ fn the_wave_analysis_times_a_steep_front_at_its_crossings() {
             } else {
                 0.0
             };
-            0.08 + 0.5 * height * shape(t) + jitter * (t * 40.0).sin()
+            steep_wave(period, height, t) + jitter * (t * 40.0).sin()
         })
         .collect();
     let wave = first_full_wave(&time, &eta, 0.5).unwrap();
@@ -136,6 +145,75 @@ fn the_wave_analysis_times_a_steep_front_at_its_crossings() {
     let short = first_full_wave(&time[..400], &eta[..400], 0.5).unwrap();
     assert_eq!(short.height, wave.height);
     assert!(short.period.is_none(), "{short:?}");
+}
+
+/// The steep-fronted wave of [`the_wave_analysis_times_a_steep_front_at_its_crossings`]
+/// without its jitter: the front rises in a third of the period.
+fn steep_wave(period: f64, height: f64, t: f64) -> f64 {
+    let phase = (t / period).fract();
+    let rise = 1.0 / 3.0;
+    let shape = if phase < rise {
+        -(std::f64::consts::PI * phase / rise).cos()
+    } else {
+        (std::f64::consts::PI * (phase - rise) / (1.0 - rise)).cos()
+    };
+    0.08 + 0.5 * height * shape
+}
+
+#[test]
+fn the_peak_period_is_the_period_of_a_steep_drifting_rough_wave() {
+    // Not a sine: its harmonics must not pull the fit of the fundamental
+    // off over a record of a few periods, nor must the mean level's fall or
+    // a roughness of ±0.5 mm that repeats every three samples.
+    let (period, height) = (0.8, 0.02);
+    let time: Vec<f64> = (0..1000).map(|k| k as f64 * SAMPLE).collect();
+    let eta: Vec<f64> = time
+        .iter()
+        .enumerate()
+        .map(|(k, &t)| {
+            let rough = 0.0005 * [1.0, -1.0, 0.0][k % 3];
+            steep_wave(period, height, t) - 0.0025 * t + rough
+        })
+        .collect();
+    // Over 2.4 periods, as the test's record after the ramp.
+    let read = peak_period(&time[..480], &eta[..480], 0.5, 0.75).unwrap();
+    assert!((read / period - 1.0).abs() < 1e-3, "{read}");
+    // A guess that leaves the period (and twice it, which fits as well) out
+    // of its range, 0.85-1.51 s, finds no peak there; a record shorter than
+    // two guessed periods is too short to read.
+    assert!(peak_period(&time, &eta, 0.5, 0.75).is_some());
+    assert_eq!(peak_period(&time, &eta, 0.5, 1.13), None);
+    assert_eq!(peak_period(&time[..400], &eta[..400], 0.5, 0.8), None);
+}
+
+#[test]
+fn the_incident_wave_averages_the_full_waves_of_the_record() {
+    // A wave whose height grows from 1.8 cm by 0.25 cm a period, period
+    // 0.8 s, from a crest at t = 0; the record's first run is cut by its
+    // start, and it ends while the crest after the third trough rises, so
+    // the crests at 0.8 and 1.6 s are the full waves.
+    let period = 0.8;
+    let time: Vec<f64> = (0..460).map(|k| k as f64 * SAMPLE).collect();
+    let height = |t: f64| 0.018 + 0.0025 * t / period;
+    let eta: Vec<f64> = time
+        .iter()
+        .map(|&t| 0.08 + 0.5 * height(t) * (std::f64::consts::TAU * t / period).cos())
+        .collect();
+    let incident = incident_wave(&time, &eta, 0.1).unwrap();
+    let crests: Vec<f64> = incident.waves.iter().map(|w| w.crest_time).collect();
+    assert_eq!(crests.len(), 2, "{incident:?}");
+    assert!((crests[0] - 0.8).abs() < 0.01 && (crests[1] - 1.6).abs() < 0.01);
+    // Each wave reads its height at its crest (2.05 and 2.30 cm, less a
+    // little of the five-sample smoothing), the incident wave their mean.
+    let expected = 0.5 * (height(0.8) + height(1.6));
+    let mean = 0.5 * (incident.waves[0].height + incident.waves[1].height);
+    assert_eq!(incident.height, mean);
+    assert!(
+        (incident.height / expected - 1.0).abs() < 0.01,
+        "{incident:?}"
+    );
+    let read = incident.period.unwrap();
+    assert!((read / period - 1.0).abs() < 2e-3, "{read}");
 }
 
 /// Before the wave overturns (the first overhang of its front face is at

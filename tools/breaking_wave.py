@@ -10,12 +10,14 @@ frames. Needs numpy (and matplotlib for --figure).
 
 Definitions (a 2D flume, still-water depth h = 0.08 m at the paddle, the
 slope's toe at x = 0.2 m, slope 1/10):
-- incident wave: the first full wave of `eta_flat` after the paddle's ramp
-  and half a period, as `tests/breaking_wave.rs` reads it (the record
-  smoothed over five rows, split into crests and troughs about its mean;
-  height = crest - mean of the troughs either side; period = time between
-  the up-crossings before this crest and the next, each through the level
-  halfway between the trough and crest around it);
+- incident wave: the full waves of `eta_flat` after the paddle's ramp and
+  half a period, as `tests/breaking_wave.rs` reads them (the record
+  smoothed over five rows, split into crests and troughs about its mean; a
+  full wave is a crest with a whole trough either side; its height = crest -
+  mean of those troughs; the incident height is the mean over the full
+  waves, the period the record's peak period: that of the periodic wave, a
+  fundamental and two harmonics with a drifting mean level, that fits the
+  record after the ramp best);
 - the free surface at x in a frame: the highest liquid particle within l0
   of x, plus l0/2 (the gauges in `diagnostics.csv` smooth over a disc of
   3 l0 instead, `src/probes/wave_gauge.rs`; for the crest of a front that
@@ -111,9 +113,10 @@ def overhang(r, kind, x_crest, y_crest):
     return None
 
 
-def first_full_wave(t, eta, after):
-    """(crest time, height, period or None) of the first full wave whose
-    crest comes after `after` [s]; the test's definition."""
+def full_waves(t, eta, after):
+    """[(crest time, height, zero-up-crossing period or None)] of the full
+    waves whose crests come after `after` [s]; as `full_waves` in
+    src/validate/wave_record.rs."""
     n = len(eta)
     s = np.array([eta[max(0, i - 2):min(n, i + 3)].mean() for i in range(n)])
     mean = s.mean()
@@ -125,10 +128,6 @@ def first_full_wave(t, eta, after):
                 ext[-1] = (i, c)
         else:
             ext.append((i, c))
-    k = next((k for k in range(1, len(ext) - 1) if ext[k][1] and t[ext[k][0]] > after), None)
-    if k is None:
-        return None
-    height = s[ext[k][0]] - 0.5 * (s[ext[k - 1][0]] + s[ext[k + 1][0]])
 
     def up(trough):
         a, b = ext[trough][0], ext[trough + 1][0]
@@ -136,8 +135,73 @@ def first_full_wave(t, eta, after):
         i = next(i for i in range(a, b) if s[i + 1] >= mid)
         return t[i] + (mid - s[i]) / (s[i + 1] - s[i]) * (t[i + 1] - t[i])
 
-    period = up(k + 1) - up(k - 1) if k + 3 < len(ext) else None
-    return t[ext[k][0]], height, period
+    # Crest k's troughs k - 1 and k + 1 are whole between crests k - 2 and
+    # k + 2 (the first run may be cut by the record's start, the last by its
+    # end).
+    return [(t[ext[k][0]], s[ext[k][0]] - 0.5 * (s[ext[k - 1][0]] + s[ext[k + 1][0]]),
+             up(k + 1) - up(k - 1) if k + 3 < len(ext) else None)
+            for k in range(2, len(ext) - 2) if ext[k][1] and t[ext[k][0]] > after]
+
+
+HARMONICS = 3
+RANGE, STEP = 4 / 3, 1.001
+
+
+def peak_period(t, eta, after, guess):
+    """The period of the periodic wave (fundamental and HARMONICS - 1
+    harmonics) with a linearly drifting mean level that fits the record
+    after `after` best, searched within a factor RANGE of `guess`; as
+    `peak_period` in src/validate/wave_record.rs."""
+    keep = t > after
+    tt, ee = t[keep], eta[keep]
+    if len(tt) == 0 or tt[-1] - tt[0] < 2 * guess:
+        return None
+    middle = 0.5 * (tt[0] + tt[-1])
+
+    def misfit(period):
+        w = 2 * np.pi / period
+        cols = [np.ones_like(tt), tt - middle]
+        for n in range(1, HARMONICS + 1):
+            cols += [np.cos(n * w * tt), np.sin(n * w * tt)]
+        x = np.stack(cols, axis=1)
+        right = x.T @ ee
+        try:
+            return -np.linalg.solve(x.T @ x, right) @ right
+        except np.linalg.LinAlgError:
+            return np.inf
+
+    steps = int(np.ceil(np.log(RANGE) / np.log(STEP)))
+    periods = guess * STEP ** np.arange(-steps, steps + 1)
+    values = [misfit(p) for p in periods]
+    best = int(np.argmin(values))
+    if best in (0, len(periods) - 1):
+        return None
+    a, b = periods[best - 1], periods[best + 1]
+    ratio = 0.5 * (5 ** 0.5 - 1)
+    c, d = b - ratio * (b - a), a + ratio * (b - a)
+    fc, fd = misfit(c), misfit(d)
+    while b - a > 1e-7 * guess:
+        if fc < fd:
+            b, d, fd = d, c, fc
+            c = b - ratio * (b - a)
+            fc = misfit(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + ratio * (b - a)
+            fd = misfit(d)
+    return 0.5 * (a + b)
+
+
+def incident_wave(t, eta, after):
+    """(full waves, their mean height, the record's peak period or None), or
+    None without a full wave with a period; as `incident_wave` in
+    src/validate/wave_record.rs."""
+    waves = full_waves(t, eta, after)
+    periods = [w[2] for w in waves if w[2] is not None]
+    if not periods:
+        return None
+    height = float(np.mean([w[1] for w in waves]))
+    return waves, height, peak_period(t, eta, after, float(np.mean(periods)))
 
 
 def main():
@@ -154,14 +218,19 @@ def main():
     eta = np.array([float(r["eta_flat"]) for r in rows])
     reacting = np.array([float(r["n_reacting"]) for r in rows])
 
-    wave = first_full_wave(t, eta, 0.25 * PERIOD + 0.5 * PERIOD)
-    if wave is None:
-        print("eta_flat (x = 0.1 m): no full wave after the ramp")
+    incident = incident_wave(t, eta, 0.25 * PERIOD + 0.5 * PERIOD)
+    if incident is None:
+        print("eta_flat (x = 0.1 m): no full wave with a period after the ramp")
     else:
-        at, height, period = wave
-        timing = "the record ends too soon for its period" if period is None else \
-            f"period {period:.3f} s ({100 * (period / PERIOD - 1):+.1f} %)"
-        print(f"eta_flat (x = 0.1 m): first full wave, crest at t = {at:.3f} s, height "
+        waves, height, period = incident
+        for at, h, p in waves:
+            timing = "-" if p is None else f"{p:.3f} s"
+            print(f"eta_flat (x = 0.1 m): full wave, crest at t = {at:.3f} s, height "
+                  f"{100 * h:.2f} cm ({100 * (h / HEIGHT - 1):+.1f} %), zero-up-crossing "
+                  f"period {timing}")
+        timing = "no peak period" if period is None else \
+            f"peak period {period:.4f} s ({100 * (period / PERIOD - 1):+.2f} %)"
+        print(f"eta_flat: incident wave over {len(waves)} full waves: height "
               f"{100 * height:.2f} cm ({100 * (height / HEIGHT - 1):+.1f} %), {timing}")
 
     frames = frame_times(run)

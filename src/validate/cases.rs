@@ -1,8 +1,8 @@
 //! The reference cases of `mps validate`: what each measures, its bound,
 //! the resolutions and windows of both modes, and how one run is made.
 
-use super::measure;
 use super::{Mode, Variant};
+use super::{measure, wave_record};
 use crate::scene::Scene;
 use crate::solver::{Solver, SolverError};
 use std::path::Path;
@@ -71,6 +71,9 @@ const DROP_DT_MAX: f64 = 2e-4;
 const POCKET_COLUMN: f64 = 0.2;
 /// Gauge sampling interval of the breaking wave \[s\].
 const GAUGE_SAMPLE: f64 = 0.005;
+/// The breaking wave's record \[s\]: as `tests/breaking_wave.rs`, long
+/// enough for the trough after the second full wave to be whole.
+const WAVE_RECORD: f64 = 2.4;
 
 /// Every case, its bound and its resolutions.
 ///
@@ -82,7 +85,7 @@ const GAUGE_SAMPLE: f64 = 0.005;
 /// | two layers | worst water probe vs hydrostatic under the air | 3 % |
 /// | air pocket | pocket pressure vs Boyle's-law rest state | 5 % |
 /// | Laplace drop | inner pressure vs σ/R | 10 % |
-/// | breaking wave | first full wave height at `eta_flat` vs 1.96 cm | 10 % |
+/// | breaking wave | mean height of the full waves at `eta_flat` vs 1.96 cm | 10 % |
 ///
 /// The bounds are the reference tests' (README, "Measured figures"). A
 /// case is judged by its finest baseline run (the coarser ones are there to
@@ -90,9 +93,9 @@ const GAUGE_SAMPLE: f64 = 0.005;
 /// not fail the command). The quick mode runs the air pocket and the
 /// breaking wave at one spacing only: the pocket diverges at every spacing
 /// coarser than 5 mm that was tried (6.25, 8.33, 10 mm), and the wave costs
-/// 25 s at 8 mm; its windows are shorter (the pocket has not settled by
-/// 0.9 s, and the wave record ends at 1.4 s, after the trough behind the
-/// first full crest). Spacings are chosen so that the full mode runs in about
+/// half a minute at 8 mm; the pocket's window is shorter (it has not
+/// settled by 0.9 s). The wave's record runs to 2.4 s in both modes, as in
+/// its test: two full waves. Spacings are chosen so that the full mode runs in about
 /// half an hour and the quick mode in under 3 minutes on two cores. Where a
 /// region is not a whole number of spacings the lattice rounds it: the
 /// dam-break column (36.5 spacings at 4 mm) at every spacing, the air band
@@ -217,23 +220,18 @@ pub const CASES: [Case; 7] = [
     Case {
         kind: CaseKind::BreakingWave,
         name: "breaking_wave",
-        error: "height of the first full wave at gauge eta_flat vs 1.96 cm (no air)",
+        error: "mean height of the full waves at gauge eta_flat vs 1.96 cm (no air)",
         bound: 0.10,
-        known: "Why: from 8 mm on the wave reads 2.0-2.2 cm at every spacing (2026-12-22), \
-                and the differences between spacings are of the size of the scatter between \
-                runs of the same water at the scene's 2 mm that differ only in where their \
-                steps end (four runs: +2.1 % to +8.7 %): the unsmoothed water's surface is \
-                rough at the particle scale. The height is resolved at these spacings; the \
-                rest is that scatter, not a discretisation error.",
+        known: "",
         full: Plan {
             spacings: &[0.006, 0.005, 0.004],
             variant_spacings: 1,
-            window: (0.0, 1.75),
+            window: (0.0, WAVE_RECORD),
         },
         quick: Plan {
             spacings: &[0.008],
             variant_spacings: 0,
-            window: (0.0, 1.4),
+            window: (0.0, WAVE_RECORD),
         },
     },
 ];
@@ -444,21 +442,27 @@ pub fn measure(
             let (time, eta) =
                 measure::gauge_record(scene, solver, "eta_flat", window.1, GAUGE_SAMPLE, |_| {})?;
             let after = measure::after_the_ramp(scene);
-            Ok(match measure::first_full_wave(&time, &eta, after) {
-                Some(wave) => Measurement {
-                    error: (wave.height / TARGET_WAVE_HEIGHT - 1.0).abs(),
-                    signed: wave.height / TARGET_WAVE_HEIGHT - 1.0,
-                    detail: format!(
-                        "crest at t = {:.3} s, height {:.2} cm",
-                        wave.crest_time,
-                        100.0 * wave.height
-                    ),
-                },
-                None => Measurement {
+            let waves = wave_record::full_waves(&time, &eta, after);
+            let Some(height) = wave_record::mean_height(&waves) else {
+                return Ok(Measurement {
                     error: f64::NAN,
                     signed: f64::NAN,
                     detail: format!("no full wave passed the gauge after t = {after:.3} s"),
-                },
+                });
+            };
+            let crests: Vec<String> = waves
+                .iter()
+                .map(|w| format!("{:.3}", w.crest_time))
+                .collect();
+            Ok(Measurement {
+                error: (height / TARGET_WAVE_HEIGHT - 1.0).abs(),
+                signed: height / TARGET_WAVE_HEIGHT - 1.0,
+                detail: format!(
+                    "{} full waves, crests at t = {} s, mean height {:.2} cm",
+                    waves.len(),
+                    crests.join(", "),
+                    100.0 * height
+                ),
             })
         }
     }

@@ -558,59 +558,6 @@ pub fn gauge_record(
     Ok((time, eta))
 }
 
-/// A wave of a gauge record (see [`first_full_wave`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Wave {
-    /// When its crest passed \[s\].
-    pub crest_time: f64,
-    /// Its crest minus the mean of the troughs before and after it \[m\]:
-    /// a steady drift of the mean level cancels.
-    pub height: f64,
-    /// Its zero-up-crossing period \[s\], from the up-crossing before its
-    /// crest to the next one; `None` if the record ends before the crest
-    /// after that has passed.
-    pub period: Option<f64>,
-}
-
-/// The first full wave of the gauge record `(time, eta)` whose crest comes
-/// after `after` \[s\].
-///
-/// The record is first smoothed by a five-sample running mean (the
-/// particle scale), then split where it crosses its mean into crests and
-/// troughs, each the extreme sample of its run. A crest with a trough on
-/// both sides is a full wave. Its period is timed at up-crossings, where the
-/// surface moves fastest, not at crests: a surface rough by δ moves the
-/// time of a crest of amplitude a by about sqrt(2δ/a)/ω (55 ms for
-/// δ = 1 mm, a = 1 cm, T = 0.78 s) but that of a crossing by δ/(aω)
-/// (12 ms). Each up-crossing is where the record rises through the level
-/// halfway between the trough before it and the crest after it, so a mean
-/// level that drifts (water piling up on a beach) moves both crossings of a
-/// wave alike.
-pub fn first_full_wave(time: &[f64], eta: &[f64], after: f64) -> Option<Wave> {
-    let smooth = running_mean(eta, 5);
-    let extrema = crests_and_troughs(&smooth);
-    let k = (1..extrema.len().saturating_sub(1))
-        .find(|&k| extrema[k].1 && time[extrema[k].0] > after)?;
-    let level = |k: usize| smooth[extrema[k].0];
-    let height = level(k) - 0.5 * (level(k - 1) + level(k + 1));
-    let up_crossing = |trough: usize| {
-        let (from, to) = (extrema[trough].0, extrema[trough + 1].0);
-        let mid = 0.5 * (level(trough) + level(trough + 1));
-        // The record reaches the crest at `to`, above `mid`.
-        let i = (from..to).find(|&i| smooth[i + 1] >= mid).unwrap();
-        let f = (mid - smooth[i]) / (smooth[i + 1] - smooth[i]);
-        time[i] + f * (time[i + 1] - time[i])
-    };
-    // The crest after the next trough must be whole (a later extremum
-    // follows it) for the next up-crossing to be placed.
-    let period = (k + 3 < extrema.len()).then(|| up_crossing(k + 1) - up_crossing(k - 1));
-    Some(Wave {
-        crest_time: time[extrema[k].0],
-        height,
-        period,
-    })
-}
-
 /// When the first full wave of a scene's paddle can reach a gauge \[s\]: half
 /// a period after the paddle's ramp has ended (a crest before that was made
 /// during the ramp). The paddle is the scene's wall that moves by a ramped
@@ -624,35 +571,4 @@ pub fn after_the_ramp(scene: &Scene) -> f64 {
             _ => None,
         })
         .expect("the scene's paddle follows a ramped sine")
-}
-
-/// Centred running mean over `width` samples (fewer at the ends).
-fn running_mean(v: &[f64], width: usize) -> Vec<f64> {
-    let n = v.len();
-    (0..n)
-        .map(|i| {
-            let (a, b) = (i.saturating_sub(width / 2), (i + width.div_ceil(2)).min(n));
-            v[a..b].iter().sum::<f64>() / (b - a) as f64
-        })
-        .collect()
-}
-
-/// Crests and troughs of a record: the extreme sample of each run of
-/// samples above (crest, `true`) or below (trough) the record's mean, as
-/// (sample index, is crest), alternating, in time order.
-fn crests_and_troughs(eta: &[f64]) -> Vec<(usize, bool)> {
-    let mean = eta.iter().sum::<f64>() / eta.len() as f64;
-    let mut out: Vec<(usize, bool)> = Vec::new();
-    for (i, &e) in eta.iter().enumerate() {
-        let crest = e > mean;
-        match out.last_mut() {
-            Some(last) if last.1 == crest => {
-                if (crest && e > eta[last.0]) || (!crest && e < eta[last.0]) {
-                    last.0 = i;
-                }
-            }
-            _ => out.push((i, crest)),
-        }
-    }
-    out
 }

@@ -14,6 +14,7 @@ pub mod cases;
 pub mod measure;
 pub mod report;
 pub mod svg;
+pub mod wave_record;
 
 use crate::solver::settings::{SolverSettings, SourceTerm};
 use crate::solver::{Solver, StageTimes};

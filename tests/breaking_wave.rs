@@ -36,7 +36,7 @@ use mps::particles::Kind;
 use mps::scene::Scene;
 use mps::solver::Solver;
 use mps::validate::measure::{after_the_ramp, gauge_record, without_air};
-use mps::validate::wave_record::{first_full_wave, incident_wave, peak_period};
+use mps::validate::wave_record::{full_waves, incident_wave, peak_period};
 use std::collections::BTreeSet;
 use std::path::Path;
 
@@ -110,7 +110,7 @@ fn the_wave_analysis_reads_a_drifting_sine() {
             0.08 - 0.0025 * t + 0.01 * (2.0 * std::f64::consts::PI * t / 0.8).sin() + noise
         })
         .collect();
-    let wave = first_full_wave(&time, &eta, 0.3).unwrap();
+    let wave = full_waves(&time, &eta, 0.3)[0];
     assert!((wave.crest_time - 1.0).abs() < 0.01, "{wave:?}");
     assert!((wave.height - 0.02).abs() < 0.0005, "{wave:?}");
     let period = wave.period.unwrap();
@@ -136,13 +136,13 @@ fn the_wave_analysis_times_a_steep_front_at_its_crossings() {
             steep_wave(period, height, t) + jitter * (t * 40.0).sin()
         })
         .collect();
-    let wave = first_full_wave(&time, &eta, 0.5).unwrap();
+    let wave = full_waves(&time, &eta, 0.5)[0];
     let period_read = wave.period.unwrap();
     assert!((period_read - period).abs() < 0.005, "{wave:?}");
     assert!((wave.height - height).abs() < 0.0015, "{wave:?}");
     // A record that ends before the crest after the next has passed: the
     // height, but no period.
-    let short = first_full_wave(&time[..400], &eta[..400], 0.5).unwrap();
+    let short = full_waves(&time[..400], &eta[..400], 0.5)[0];
     assert_eq!(short.height, wave.height);
     assert!(short.period.is_none(), "{short:?}");
 }

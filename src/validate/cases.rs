@@ -95,12 +95,12 @@ const WAVE_RECORD: f64 = 2.4;
 /// coarser than 5 mm that was tried (6.25, 8.33, 10 mm), and the wave costs
 /// half a minute at 8 mm; the pocket's window is shorter (it has not
 /// settled by 0.9 s). The wave's record runs to 2.4 s in both modes, as in
-/// its test: two full waves. Spacings are chosen so that the full mode runs in about
-/// half an hour and the quick mode in under 3 minutes on two cores. Where a
-/// region is not a whole number of spacings the lattice rounds it: the
-/// dam-break column (36.5 spacings at 4 mm) at every spacing, the air band
-/// of `two_layers` at 7.5 mm (6.7 rows), the water of the breaking wave at
-/// 6 mm (13.3 rows).
+/// its test: two full waves. Spacings are chosen so that the full mode runs
+/// in about half an hour and the quick mode in under 3 minutes on two
+/// cores. Where a region is not a whole number of spacings the lattice
+/// rounds it: the dam-break column (36.5 spacings at 4 mm) at every
+/// spacing, the air band of `two_layers` at 7.5 mm (6.7 rows), the water of
+/// the breaking wave at 6 mm (13.3 rows).
 pub const CASES: [Case; 7] = [
     Case {
         kind: CaseKind::StillWater,

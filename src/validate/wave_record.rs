@@ -77,11 +77,6 @@ pub fn full_waves(time: &[f64], eta: &[f64], after: f64) -> Vec<Wave> {
         .collect()
 }
 
-/// The first of [`full_waves`].
-pub fn first_full_wave(time: &[f64], eta: &[f64], after: f64) -> Option<Wave> {
-    full_waves(time, eta, after).into_iter().next()
-}
-
 /// The incident wave of a gauge record: what its full waves make together.
 #[derive(Clone, Debug, PartialEq)]
 pub struct IncidentWave {

@@ -12,6 +12,7 @@
 //! the Dirichlet value 0.
 
 pub mod amg;
+pub mod ic0;
 pub mod pcg;
 pub mod sparse;
 

@@ -6,3 +6,4 @@ pub mod atomic;
 pub mod csv;
 pub mod pvd;
 pub mod vtk;
+pub(crate) mod xml;

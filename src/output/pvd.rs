@@ -7,7 +7,8 @@
 //! resume a run.
 
 use super::atomic::write_atomically;
-use super::vtk::{RoundTrip, xml};
+use super::vtk::RoundTrip;
+use super::xml;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 

@@ -241,29 +241,16 @@ impl Ic0 {
         } = self;
         let mut failed = 0;
         for i in sep..n {
-            let (s, e) = (start[i], start[i + 1]);
-            for (&c, &v) in col[s..e].iter().zip(&val[s..e]) {
-                work[c as usize] = v;
-            }
             let a_ii = inv_d[i];
-            let mut d = a_ii;
-            for k in s..e {
-                let j = col[k] as usize;
-                let (sj, ej) = (start[j], start[j + 1]);
+            // A block row's columns are relative to its block's start.
+            let d = factor_row(col, val, (start[i], start[i + 1]), a_ii, inv_d, work, |j| {
                 let base = if j < sep {
                     bounds[bounds.partition_point(|&b| b <= j) - 1]
                 } else {
                     0
                 };
-                let u = work[j] - sparse_dot(&col[sj..ej], &val[sj..ej], &work[base..]);
-                work[j] = u;
-                let l = u * inv_d[j];
-                d -= u * l;
-                val[k] = l;
-            }
-            for &c in &col[s..e] {
-                work[c as usize] = 0.0;
-            }
+                (start[j], start[j + 1], base)
+            });
             inv_d[i] = checked_inverse_pivot(d, a_ii, &mut failed);
         }
         // Lᵀ of the separator rows' entries, by rows of every column they
@@ -475,6 +462,41 @@ fn split_blocks(
     );
 }
 
+/// Factors one row of the lower part in place, up-looking: with `work`
+/// holding the row (entries `s..e` of `col`/`val`), for each j in it,
+/// ascending,
+///   u_ij = a_ij - Σ_{k<j} l_jk u_ik,   l_ij = u_ij / d_j,
+/// restricted to the pattern (`work` is zero off it, and again after);
+/// returns d_i = a_ii - Σ_j u_ij l_ij. `row(j)` gives row j's entries and
+/// the offset in `work` its columns count from.
+fn factor_row(
+    col: &[u32],
+    val: &mut [f64],
+    (s, e): (usize, usize),
+    a_ii: f64,
+    inv_d: &[f64],
+    work: &mut [f64],
+    row: impl Fn(usize) -> (usize, usize, usize),
+) -> f64 {
+    for (&c, &v) in col[s..e].iter().zip(&val[s..e]) {
+        work[c as usize] = v;
+    }
+    let mut d = a_ii;
+    for k in s..e {
+        let j = col[k] as usize;
+        let (sj, ej, base) = row(j);
+        let u = work[j] - sparse_dot(&col[sj..ej], &val[sj..ej], &work[base..]);
+        work[j] = u;
+        let l = u * inv_d[j];
+        d -= u * l;
+        val[k] = l;
+    }
+    for &c in &col[s..e] {
+        work[c as usize] = 0.0;
+    }
+    d
+}
+
 /// Factors one block (rows `lo..lo + s.inv_d.len()`, whose `inv_d` holds the
 /// diagonal of `A` on entry), then fills its transpose.
 fn factor_block(start: &[usize], lo: usize, s: BlockSlices<'_>) {
@@ -491,31 +513,13 @@ fn factor_block(start: &[usize], lo: usize, s: BlockSlices<'_>) {
     let base = start[lo];
     let rows = inv_d.len();
     let range = |k: usize| (start[lo + k] - base, start[lo + k + 1] - base);
-    // Row by row (up-looking): with `w` holding row i of A's lower part,
-    // for each j in the row, ascending,
-    //   u_ij = a_ij - Σ_{k<j} l_jk u_ik,   l_ij = u_ij / d_j,
-    //   d_i  = a_ii - Σ_j u_ij l_ij,
-    // restricted to the pattern (w is zero off the pattern of row i).
     let mut failed = 0;
     for i in 0..rows {
-        let (s, e) = range(i);
-        for (&c, &v) in col[s..e].iter().zip(&val[s..e]) {
-            work[c as usize] = v;
-        }
         let a_ii = inv_d[i];
-        let mut d = a_ii;
-        for k in s..e {
-            let j = col[k] as usize;
+        let d = factor_row(col, val, range(i), a_ii, inv_d, work, |j| {
             let (sj, ej) = range(j);
-            let u = work[j] - sparse_dot(&col[sj..ej], &val[sj..ej], work);
-            work[j] = u;
-            let l = u * inv_d[j];
-            d -= u * l;
-            val[k] = l;
-        }
-        for &c in &col[s..e] {
-            work[c as usize] = 0.0;
-        }
+            (sj, ej, 0)
+        });
         inv_d[i] = checked_inverse_pivot(d, a_ii, &mut failed);
     }
     fallbacks[0] = failed;

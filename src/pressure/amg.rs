@@ -61,7 +61,8 @@ const STRENGTH: f64 = 0.04;
 /// factorisation and its two triangular solves are sequential and hold the
 /// other thread idle: with 200 rows the single-phase 10^4-particle step ran
 /// 1.65–1.67× faster on two threads than on one, with 64 rows 1.78–1.80×
-/// (README, Benchmarks); the extra level costs about one iteration in ten.
+/// (docs/two-threads.md, "The coarsest level"); the extra level costs about
+/// one iteration in ten.
 const COARSEST_ROWS: usize = 64;
 /// Largest level solved by dense Cholesky when coarsening stalls.
 const DENSE_ROWS: usize = 400;

@@ -68,9 +68,11 @@ def scene_text(dt_max, settings):
     settings = [("solver", "dt_max", repr(dt_max))] + settings
     for table, key, value in settings:
         header = re.search(rf"^\[{re.escape(table)}\]\s*$", text, re.M)
-        if re.search(rf"^{re.escape(key)}\s*=", text, re.M) and header:
-            fail(f"the scene already sets {key}; edit a copy by hand instead")
         if header:
+            # The table's own lines: up to the next table header.
+            body = re.split(r"^\[", text[header.end():], maxsplit=1, flags=re.M)[0]
+            if re.search(rf"^{re.escape(key)}\s*=", body, re.M):
+                fail(f"the scene already sets {table}.{key}; edit a copy by hand instead")
             at = header.end()
             text = f"{text[:at]}\n{key} = {value}{text[at:]}"
         else:
@@ -101,7 +103,7 @@ def run_one(binary, out, dt_max, settings, env):
     with open(os.path.join(folder, "cases", "breaking_wave.toml"), "w") as f:
         f.write(scene_text(dt_max, settings))
     log_path = os.path.join(folder, "test.log")
-    run_env = dict(os.environ, RAYON_NUM_THREADS="1", **env)
+    run_env = {**os.environ, "RAYON_NUM_THREADS": "1", **env}
     with open(log_path, "w") as log:
         subprocess.run([binary, "--ignored", TEST, "--exact", "--nocapture"],
                        cwd=folder, stdout=log, stderr=subprocess.STDOUT, env=run_env)
@@ -153,8 +155,7 @@ def main():
         if not sep or not name:
             fail(f"--env {e!r}: expected NAME=VALUE")
         env[name] = value
-    for dt_max in args.dt_max:
-        scene_text(dt_max, settings)  # refuse a bad --set before any run
+    scene_text(args.dt_max[0], settings)  # refuse a bad --set before any build
     binary = test_binary()
     os.makedirs(args.out, exist_ok=True)
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:

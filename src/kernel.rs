@@ -17,6 +17,23 @@ pub fn weight(r: f64, re: f64) -> f64 {
     if r > 0.0 && r < re { re / r - 1.0 } else { 0.0 }
 }
 
+/// The pair factor `w(r) / r²` of the pressure gradient for a pair at
+/// squared distance `r2` \[m²\], with `r` taken no shorter than `min_r` \[m\]
+/// (the caller multiplies by `r_ij` and the pressure difference, so a
+/// closer pair pushes as hard as one at `min_r`); 0 outside `(0, re)`.
+#[inline]
+pub fn gradient_factor(r2: f64, re: f64, min_r: f64) -> f64 {
+    let r = r2.sqrt();
+    let w = weight(r, re);
+    if w <= 0.0 {
+        0.0
+    } else if r >= min_r {
+        w / r2
+    } else {
+        weight(min_r, re) / (min_r * r)
+    }
+}
+
 /// Number density `Σ_j w(|r_ij|)` and neighbour count of particle `i` over
 /// the neighbours `j` in `neighbours` for which `include(j)` holds.
 #[inline]
@@ -122,6 +139,34 @@ mod tests {
         assert_eq!(weight(1.0, 1.0), 0.0);
         assert_eq!(weight(2.0, 1.0), 0.0);
         assert!((weight(0.5, 1.0) - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn gradient_factor_is_the_seeds_beyond_the_bound_and_capped_within() {
+        let (re, min_r) = (2.1, 0.5);
+        for r in [0.5, 0.7, 1.0, 1.9] {
+            let r2: f64 = r * r;
+            assert_eq!(gradient_factor(r2, re, min_r), weight(r2.sqrt(), re) / r2);
+        }
+        // The pair term's size, r · factor, stops growing at min_r.
+        let at_bound = 0.5 * gradient_factor(0.25, re, min_r);
+        for r in [0.01, 0.08, 0.3, 0.49] {
+            let size = r * gradient_factor(r * r, re, min_r);
+            assert!(
+                (size / at_bound - 1.0).abs() < 1e-12,
+                "{r}: {size} {at_bound}"
+            );
+            if r <= 0.3 {
+                assert!(
+                    weight(r, re) / r > 3.0 * at_bound,
+                    "the seed's grows as 1/r²"
+                );
+            }
+        }
+        assert_eq!(gradient_factor(0.0, re, min_r), 0.0);
+        assert_eq!(gradient_factor(re * re, re, min_r), 0.0);
+        // Without a bound it is the seed's everywhere.
+        assert_eq!(gradient_factor(0.01, re, 0.0), weight(0.1, re) / 0.01);
     }
 
     #[test]

@@ -200,6 +200,16 @@ fn say(message: &str) {
     let _ = writeln!(std::io::stderr(), "{message}");
 }
 
+/// The settling runs before the first step and shows no progress of its own.
+fn announce_settling(scene: &Scene) {
+    if scene.settle.time > 0.0 {
+        say(&format!(
+            "mps: settling the layout for {} s before t = 0 (particles.settle_time)",
+            scene.settle.time
+        ));
+    }
+}
+
 /// What `mps run` was asked to do.
 enum Job {
     Fresh {
@@ -278,6 +288,13 @@ fn check(case: &Path) -> ExitCode {
         k.laplacian.n0,
         k.laplacian.lambda / (scene.spacing * scene.spacing)
     );
+    if scene.settle.time > 0.0 {
+        let _ = writeln!(
+            out,
+            "settling   {} s before t = 0, relaxation {} s (not run by check)",
+            scene.settle.time, scene.settle.relaxation
+        );
+    }
     let _ = writeln!(out, "first dt   {:.3e} s", solver.next_time_step());
     let _ = writeln!(
         out,
@@ -338,6 +355,9 @@ fn run(job: Job, checkpoint_every: Option<f64>, threads: Option<usize>) -> ExitC
             }
         }
     };
+    if let Job::Fresh { scene, .. } = &job {
+        announce_settling(scene);
+    }
     let result = pool.install(|| match &job {
         Job::Fresh { scene, options } => {
             mps::run::run_checkpointed(scene, options, &checkpointing, &mut progress)
@@ -422,7 +442,10 @@ fn explore(args: ExploreArgs) -> ExitCode {
     };
     let started = match restored {
         Some(restored) => mps::live::LiveRun::start_restored(restored, &options),
-        None => mps::live::LiveRun::start(&scene, &options),
+        None => {
+            announce_settling(&scene);
+            mps::live::LiveRun::start(&scene, &options)
+        }
     };
     let live = match started {
         Ok(live) => live,

@@ -444,7 +444,7 @@ pub fn run_checkpointed(
     positive("--until", Some(options.until))?;
     positive("--vtk-every", options.vtk_every)?;
     positive("--checkpoint-every", checkpointing.every)?;
-    let mut solver = Solver::from_scene(scene)?;
+    let mut solver = Solver::start(scene)?;
     prepare_output(&options.out, options.overwrite)?;
     let mut recorder = Recorder::new(scene, &options.out, options.vtk_format);
     let mut schedule = RunProgress {

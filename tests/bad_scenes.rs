@@ -89,6 +89,8 @@ fn every_error_kind_has_a_fixture() {
         "wall_motion_period",
         "wall_motion_missing_file",
         "profile_times",
+        "settle_time",
+        "settle_relaxation",
     ] {
         assert!(
             names.contains(&format!("{kind}.toml")),

@@ -64,7 +64,7 @@ fn water_only() -> Scene {
 #[ignore = "5 minutes on 2 cores (README, Incident wave)"]
 fn the_paddle_makes_the_incident_wave_of_the_seed() {
     let scene = water_only();
-    let mut solver = Solver::from_scene(&scene).expect("the case builds");
+    let mut solver = Solver::start(&scene).expect("the case builds and settles");
     let (time, eta) = gauge_record(&scene, &mut solver, "eta_flat", RECORD, SAMPLE, |_| {})
         .unwrap_or_else(|e| panic!("diverged: {e}"));
     let incident = incident_wave(&time, &eta, after_the_ramp(&scene))

@@ -116,6 +116,7 @@ fn settings(w: &mut Writer, s: &SolverSettings) {
         restitution,
         clamp_negative_pressure,
         gradient,
+        gradient_min_distance,
         velocity_smoothing,
         gas_velocity_smoothing,
         domain_margin,
@@ -144,6 +145,7 @@ fn settings(w: &mut Writer, s: &SolverSettings) {
         compressibility,
         collision_distance,
         restitution,
+        gradient_min_distance,
     ] {
         w.f64(v);
     }
@@ -483,6 +485,7 @@ fn read_settings(r: &mut Reader) -> Result<SolverSettings> {
         compressibility: f(r, "compressibility")?,
         collision_distance: f(r, "collision_distance")?,
         restitution: f(r, "restitution")?,
+        gradient_min_distance: f(r, "gradient_min_distance")?,
         clamp_negative_pressure: r.bool("solver.clamp_negative_pressure")?,
         gradient: match r.u8("solver.gradient")? {
             0 => GradientForm::MinNeighbour,

@@ -49,7 +49,7 @@ impl SolverModel {
     /// Builds the solver, prepares `options.out` and writes the t = 0 row.
     pub fn new(scene: &Scene, options: &LiveOptions) -> Result<SolverModel, RunError> {
         check_threads(options)?;
-        let solver = Solver::from_scene(scene)?;
+        let solver = Solver::start(scene)?;
         SolverModel::with_solver(scene.clone(), solver, options)
     }
 

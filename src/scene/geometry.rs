@@ -558,6 +558,7 @@ mod tests {
             },
             spacing,
             origin: Vec2::zeros(),
+            settle: Default::default(),
             gravity: v(0.0, -9.81),
             liquid: FluidProperties {
                 density: 1000.0,

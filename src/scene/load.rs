@@ -17,7 +17,7 @@ mod reader;
 
 use super::geometry::{self, LayoutProblem};
 use super::{
-    Aabb, FluidProperties, Operation, OutputSettings, Phase, Region, Scene, Shape, Wall,
+    Aabb, FluidProperties, Operation, OutputSettings, Phase, Region, Scene, Settle, Shape, Wall,
     WallGeometry,
 };
 use crate::particles::Vec2;
@@ -177,7 +177,7 @@ fn read_scene(root: &Table<'_>) -> Result<Scene, SceneError> {
         .map_or(Vec2::new(GRAVITY[0], GRAVITY[1]), |g| g.value);
 
     let domain = read_domain(root)?;
-    let (spacing, origin) = read_particles(root)?;
+    let (spacing, origin, settle) = read_particles(root)?;
     let extent = domain.value.max - domain.value.min;
     if spacing.value * MIN_SPACINGS_ACROSS > extent.x.min(extent.y) {
         return Err(src.error(
@@ -273,6 +273,7 @@ fn read_scene(root: &Table<'_>) -> Result<Scene, SceneError> {
         domain: domain.value,
         spacing: spacing.value,
         origin,
+        settle,
         gravity,
         liquid,
         gas,
@@ -405,14 +406,18 @@ fn read_domain(root: &Table<'_>) -> Result<At<Aabb>, SceneError> {
     })
 }
 
-fn read_particles(root: &Table<'_>) -> Result<(At<f64>, Vec2), SceneError> {
+fn read_particles(root: &Table<'_>) -> Result<(At<f64>, Vec2, Settle), SceneError> {
     let t = root.table("particles", "particles")?.ok_or_else(|| {
         root.error_here(
             "particles",
             "missing required table [particles] (the particle spacing)",
         )
     })?;
-    t.check_keys(&["spacing", "origin"], "[particles]", misplaced)?;
+    t.check_keys(
+        &["spacing", "origin", "settle_time", "settle_relaxation"],
+        "[particles]",
+        misplaced,
+    )?;
     let spacing = t.req_f64("spacing", "particle spacing l0 in m")?;
     if spacing.value <= 0.0 {
         return Err(t.src().error(
@@ -422,7 +427,29 @@ fn read_particles(root: &Table<'_>) -> Result<(At<f64>, Vec2), SceneError> {
         ));
     }
     let origin = t.vec2("origin")?.map_or(Vec2::zeros(), |o| o.value);
-    Ok((spacing, origin))
+    let mut settle = Settle::default();
+    if let Some(time) = t.f64("settle_time")? {
+        if !(time.value >= 0.0 && time.value.is_finite()) {
+            return Err(t.src().error(
+                &time.span,
+                t.field("settle_time"),
+                format!("must be zero or positive, got {} s", time.value),
+            ));
+        }
+        settle.time = time.value;
+        settle.place = t.src().position(time.span.start);
+    }
+    if let Some(relaxation) = t.f64("settle_relaxation")? {
+        if !(relaxation.value > 0.0 && relaxation.value.is_finite()) {
+            return Err(t.src().error(
+                &relaxation.span,
+                t.field("settle_relaxation"),
+                format!("must be positive, got {} s", relaxation.value),
+            ));
+        }
+        settle.relaxation = relaxation.value;
+    }
+    Ok((spacing, origin, settle))
 }
 
 fn read_liquid(root: &Table<'_>) -> Result<FluidProperties, SceneError> {

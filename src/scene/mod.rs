@@ -33,6 +33,8 @@ pub struct Scene {
     pub spacing: f64,
     /// Lattice origin \[m\]: particles sit at `origin + (i + ½, j + ½) l0`.
     pub origin: Vec2,
+    /// Damped motion before t = 0 that fits the lattice to walls at an angle.
+    pub settle: Settle,
     /// Gravitational acceleration \[m/s²\].
     pub gravity: Vec2,
     pub liquid: FluidProperties,
@@ -47,6 +49,35 @@ pub struct Scene {
     pub probes: Vec<ProbeSpec>,
     /// Velocity profiles written at chosen times (`[[profile]]`).
     pub profiles: Vec<ProfileSpec>,
+}
+
+/// Damped motion under gravity before the clock starts (`[particles]
+/// settle_time`). A wall at an angle to the lattice leaves the fluid next to
+/// it half a spacing short on average (the lattice points nearer than ½ l0
+/// to the wall's line are clipped, over a staircase), so that fluid starts
+/// below the free-surface threshold with zero pressure and falls onto the
+/// wall (on the breaking wave's slope: 0.7 m/s and 11 kPa at t = 0.015 s).
+/// Settling lets it fall with its velocity damped, then starts at rest.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settle {
+    /// Length of the settling \[s\]; 0 (the default): none.
+    pub time: f64,
+    /// Decay time of the velocities while settling \[s\]: after each step
+    /// of `Δt` they are scaled by `1 − Δt / relaxation`.
+    pub relaxation: f64,
+    /// Line and column of `settle_time` in the scene file, for messages
+    /// (`(0, 0)` when the key is absent).
+    pub place: (usize, usize),
+}
+
+impl Default for Settle {
+    fn default() -> Self {
+        Settle {
+            time: 0.0,
+            relaxation: 0.01,
+            place: (0, 0),
+        }
+    }
 }
 
 /// An axis-aligned box.

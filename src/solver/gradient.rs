@@ -3,11 +3,13 @@
 //! `⟨∇p⟩_i = (D0/n0) Σ_j (p_j − p̂_i) r_ij w_ij / |r_ij|²` over fluid and wall
 //! neighbours within the density radius. With `p̂_i = min(p_i, min_j p_j)`
 //! every term pushes particles apart, which keeps the particle arrangement
-//! stable; `p̂_i = p_i` is the seed's eq. 7.
+//! stable; `p̂_i = p_i` is the seed's eq. 7. A pair closer than
+//! `gradient_min_distance` l0 is taken at that distance
+//! ([`crate::kernel::gradient_factor`]).
 
 use super::Solver;
 use super::settings::{GradientForm, ReactingMotion};
-use crate::kernel::weight;
+use crate::kernel::gradient_factor;
 use crate::particles::{Kind, Vec2};
 use rayon::prelude::*;
 
@@ -19,6 +21,7 @@ pub(super) fn liquid_correction(s: &mut Solver, dt: f64) {
     let coefficient = s.kernels.density.gradient_coefficient();
     let scale = -dt / s.liquid.density;
     let form = s.settings.gradient;
+    let min_r = s.settings.gradient_min_distance * s.spacing;
     let neighbours = &s.neighbours;
     // Reacting gas is part of the liquid stage: its pressure is its
     // reaction on the liquid.
@@ -66,9 +69,9 @@ pub(super) fn liquid_correction(s: &mut Solver, dt: f64) {
             }
             let d = p.position[j] - ri;
             let r2 = d.norm_squared();
-            let w = weight(r2.sqrt(), re);
-            if w > 0.0 {
-                gradient += d * ((p.pressure[j] - minimum[i]) * w / r2);
+            let factor = gradient_factor(r2, re, min_r);
+            if factor > 0.0 {
+                gradient += d * ((p.pressure[j] - minimum[i]) * factor);
             }
         }
         *du = gradient * (coefficient * scale);

@@ -15,6 +15,7 @@ mod explicit;
 mod gradient;
 pub mod renumber;
 pub mod settings;
+mod settle;
 mod smoothing;
 pub mod surface_tension;
 
@@ -151,7 +152,8 @@ pub struct Solver {
 }
 
 impl Solver {
-    /// A solver at t = 0 for a scene.
+    /// A solver at t = 0 for a scene, as laid out: not settled (a run starts
+    /// from [`Solver::start`], which settles a scene that asks for it).
     pub fn from_scene(scene: &Scene) -> Result<Solver, SceneError> {
         let mut particles = scene.build_particles()?;
         let moving_walls = scene

@@ -49,6 +49,15 @@ pub struct SolverSettings {
     pub clamp_negative_pressure: bool,
     /// Reference pressure in the gradient.
     pub gradient: GradientForm,
+    /// Shortest pair distance the liquid stage's pressure gradient sees, in
+    /// l0: a pair closer than this contributes as if it were this far apart
+    /// (in the same direction). The kernel's `w(r) / r²` grows as `1/r³`, so
+    /// without it a pair the step has brought nearly together (a reacting
+    /// gas particle 0.08 l0 from a liquid one on the breaking wave's run-up)
+    /// is thrown apart at tens of m/s. The gas stage keeps the seed's
+    /// gradient: bounded there too, the gas of a trapped pocket clumps and
+    /// opens a free surface inside it. 0 is the seed's gradient.
+    pub gradient_min_distance: f64,
     /// Velocity smoothing ε of the liquid (XSPH, Monaghan 1989) applied
     /// after each step: `u_i += ε Σ_j (u_j − u_i) w_ij / n0` over liquid
     /// neighbours within the density radius. 0 turns it off. See the README
@@ -90,6 +99,7 @@ impl Default for SolverSettings {
             restitution: 0.2,
             clamp_negative_pressure: true,
             gradient: GradientForm::MinNeighbour,
+            gradient_min_distance: 0.5,
             velocity_smoothing: 0.3,
             gas_velocity_smoothing: 0.3,
             domain_margin: 0.0,
@@ -462,6 +472,9 @@ impl SolverSettings {
         }
         if !(self.collision_distance >= 0.0 && self.collision_distance < 1.0) {
             return Err(("collision_distance", "must lie in [0, 1) l0".into()));
+        }
+        if !(self.gradient_min_distance >= 0.0 && self.gradient_min_distance < 1.0) {
+            return Err(("gradient_min_distance", "must lie in [0, 1) l0".into()));
         }
         if !(0.0..=1.0).contains(&self.restitution) {
             return Err(("restitution", "must lie in [0, 1]".into()));

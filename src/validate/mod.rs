@@ -165,7 +165,7 @@ pub fn run_one(case: &Case, mode: Mode, l0: f64, variant: &Variant) -> RunRecord
     let outcome = catch_unwind(AssertUnwindSafe(|| {
         let scene = cases::scene(case.kind, l0, variant);
         let solver = built.insert(
-            Solver::from_scene(&scene)
+            Solver::start(&scene)
                 .unwrap_or_else(|e| panic!("case {} at l0 = {l0} m builds: {e}", case.name)),
         );
         cases::measure(case.kind, &scene, solver, window)

@@ -14,7 +14,7 @@
 //! which would nearly double the suite. Run it with `cargo test --release
 //! --test breaking_wave -- --ignored the_paddle --nocapture` (README,
 //! "Incident wave", for today's figures). The second test runs the full
-//! case with its air (about 8 minutes; `-- --ignored the_plunging`).
+//! case with its air (about 9 minutes; `-- --ignored the_plunging`).
 //!
 //! The incident wave is read off the gauge `eta_flat` (x = 0.1 m, a disc
 //! of 3 l0, `src/probes/wave_gauge.rs`), sampled every 5 ms, by
@@ -216,10 +216,13 @@ fn the_incident_wave_averages_the_full_waves_of_the_record() {
     assert!((read / period - 1.0).abs() < 2e-3, "{read}");
 }
 
-/// Before the wave overturns (the first overhang of its front face is at
-/// t = 1.98 s, `tools/breaking_wave.py`; the seed's plunge is at 1.89 s).
+/// Before the wave overturns (the first overhang of its front face was at
+/// t = 1.98 s when the window was set, `tools/breaking_wave.py`; 1.92 s
+/// since the settled start of 2026-12-23; the seed's plunge is at 1.89 s).
+/// The windows were left as set, not moved after the verdicts.
 const SHOALING: (f64, f64) = (1.0, 1.95);
-/// Just after the jet has landed (at about 2.03 s; the seed's 1.98 s): the
+/// Just after the jet has landed (at about 2.00–2.02 s when set, about
+/// 1.98 s since the settled start; the seed's 1.98 s): the
 /// gas that is reacting (liquid surrounds it) at any step of this window is
 /// the air the jet entrained, and the liquid within [`AROUND`] of it then
 /// is the water it was entrained into.
@@ -240,7 +243,7 @@ const SLOPE: f64 = 0.1;
 /// a height above the bed falls with the water around it while the air
 /// rises through it (both figures are printed; README, "Breaking wave").
 #[test]
-#[ignore = "7 minutes on 2 cores (README, Breaking wave)"]
+#[ignore = "9 minutes on 2 cores (README, Breaking wave)"]
 fn the_plunging_jet_entrains_air_that_then_rises() {
     let scene = Scene::load(Path::new("cases/breaking_wave.toml")).expect("the case loads");
     let l0 = scene.spacing;

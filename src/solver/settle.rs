@@ -37,32 +37,27 @@ impl Solver {
     /// `1 − Δt / relaxation` after each step (`relaxation` \[s\]), then starts
     /// the clock at rest: t = 0, step 0, zero velocities. The pressures of
     /// the last settling step stay, so the first output row already has the
-    /// settled pressure. Returns the steps taken.
-    pub fn settle(&mut self, duration: f64, relaxation: f64) -> Result<u64, SolverError> {
+    /// settled pressure.
+    pub fn settle(&mut self, duration: f64, relaxation: f64) -> Result<(), SolverError> {
         let walls = std::mem::take(&mut self.moving_walls);
         self.time = -duration;
-        let mut outcome = Ok(());
-        // The last step lands on t = 0 up to rounding.
-        while self.time < -1e-9 * duration {
-            match self.step_at_most(-self.time) {
-                Ok(report) => {
-                    let keep = (1.0 - report.dt / relaxation).max(0.0);
-                    self.update_fluid(|_, u, _| *u *= keep);
-                }
-                Err(e) => {
-                    outcome = Err(e);
-                    break;
-                }
+        let mut damped_steps = || {
+            // The last step lands on t = 0 up to rounding.
+            while self.time < -1e-9 * duration {
+                let report = self.step_at_most(-self.time)?;
+                let keep = (1.0 - report.dt / relaxation).max(0.0);
+                self.update_fluid(|_, u, _| *u *= keep);
             }
-        }
+            Ok(())
+        };
+        let outcome = damped_steps();
         self.moving_walls = walls;
         outcome?;
-        let steps = self.step;
         self.update_fluid(|_, u, _| *u = Vec2::zeros());
         self.time = 0.0;
         self.step = 0;
         self.last_report = None;
         self.times = Default::default();
-        Ok(steps)
+        Ok(())
     }
 }

@@ -34,14 +34,28 @@ pub fn gradient_factor(r2: f64, re: f64, min_r: f64) -> f64 {
     }
 }
 
+/// The weight of a pair at distance `r` taken no shorter than `min_r`
+/// (same unit): `w(max(r, min_r))` inside `(0, re)`, 0 outside. A pair at
+/// `min_r` or farther has exactly `w(r)`.
+#[inline]
+pub fn bounded_weight(r: f64, re: f64, min_r: f64) -> f64 {
+    if r > 0.0 && r < re {
+        weight(r.max(min_r), re)
+    } else {
+        0.0
+    }
+}
+
 /// Number density `Σ_j w(|r_ij|)` and neighbour count of particle `i` over
-/// the neighbours `j` in `neighbours` for which `include(j)` holds.
+/// the neighbours `j` in `neighbours` for which `include(j)` holds, each
+/// pair taken no closer than `min_r` \[m\] ([`bounded_weight`]; 0: none).
 #[inline]
 pub fn density_and_count(
     positions: &[crate::particles::Vec2],
     neighbours: &[u32],
     i: usize,
     re: f64,
+    min_r: f64,
     include: impl Fn(usize) -> bool,
 ) -> (f64, u32) {
     let ri = positions[i];
@@ -51,7 +65,7 @@ pub fn density_and_count(
         if !include(j) {
             continue;
         }
-        let w = weight((positions[j] - ri).norm(), re);
+        let w = bounded_weight((positions[j] - ri).norm(), re, min_r);
         if w > 0.0 {
             sum += w;
             count += 1;
@@ -167,6 +181,23 @@ mod tests {
         assert_eq!(gradient_factor(re * re, re, min_r), 0.0);
         // Without a bound it is the seed's everywhere.
         assert_eq!(gradient_factor(0.01, re, 0.0), weight(0.1, re) / 0.01);
+    }
+
+    #[test]
+    fn bounded_weight_is_the_seeds_beyond_the_bound_and_flat_within() {
+        let (re, min_r) = (2.1, 0.5);
+        for r in [0.5, 0.7, 1.0, 1.9, 2.1, 3.0] {
+            assert_eq!(bounded_weight(r, re, min_r), weight(r, re));
+        }
+        for r in [0.01, 0.08, 0.3, 0.49] {
+            assert_eq!(bounded_weight(r, re, min_r), weight(min_r, re));
+            assert!(weight(r, re) > bounded_weight(r, re, min_r));
+        }
+        // A coincident pair counts nothing, as in the seed's weight.
+        assert_eq!(bounded_weight(0.0, re, min_r), 0.0);
+        for r in [0.01, 0.3, 1.0] {
+            assert_eq!(bounded_weight(r, re, 0.0), weight(r, re));
+        }
     }
 
     #[test]

@@ -1,10 +1,12 @@
-//! The liquid stage's pressure gradient bounds its pair term below
-//! `gradient_min_distance` (README, "Stability"). A reacting gas particle
-//! the step has brought 0.08 l0 from a liquid one is thrown out of the
-//! domain by the seed's gradient within one step; bounded, the pair stays in
-//! the flow. Not gently: the pair's number density (about 4.7 n0, the kernel
-//! is singular at r = 0) still makes a large pressure, and the fastest
-//! particle leaves at about 20 m/s.
+//! The liquid stage bounds its pair terms below a distance (README,
+//! "Stability"): the pressure gradient below `gradient_min_distance`, the
+//! number density below `density_min_distance`. A reacting gas particle the
+//! step has brought 0.08 l0 from a liquid one is thrown out of the domain by
+//! the seed's operators within one step. With the gradient bounded the pair
+//! stays in the flow, but not gently: the pair's number density (about
+//! 4.7 n0, the kernel is singular at r = 0) makes a large pressure, and the
+//! fastest particle leaves at about 20 m/s. With the number density bounded
+//! too the pressure is that of a pair at 0.5 l0, and the push a tenth of that.
 
 use mps::particles::{Kind, Vec2};
 use mps::scene::Scene;
@@ -38,15 +40,19 @@ min = [0.0, 0.0]
 max = [0.1, 0.08]
 
 [solver]
-gradient_min_distance = MIN
+gradient_min_distance = GRADIENT
+density_min_distance = DENSITY
 "#;
 
 /// One step with the gas particle moved to 0.08 l0 from its liquid
-/// neighbour on the right: the fastest fluid particle after it and the
-/// pair's distance, in l0; `None` if the step throws a particle out of the
-/// domain.
-fn after_the_squeeze(min_distance: f64) -> Option<(f64, f64)> {
-    let text = POOL.replace("MIN", &format!("{min_distance:?}"));
+/// neighbour on the right, the gradient and the number density bounded at
+/// the given distances \[l0\]: the fastest fluid particle after it \[m/s\]
+/// and the pair's distance \[l0\]; `None` if the step throws a particle out
+/// of the domain.
+fn after_the_squeeze(gradient: f64, density: f64) -> Option<(f64, f64)> {
+    let text = POOL
+        .replace("GRADIENT", &format!("{gradient:?}"))
+        .replace("DENSITY", &format!("{density:?}"));
     let scene = Scene::parse(&text, Path::new("pool.toml")).expect("valid scene");
     let mut solver = Solver::from_scene(&scene).expect("builds");
     // The pool's hydrostatic pressure first.
@@ -77,7 +83,7 @@ fn after_the_squeeze(min_distance: f64) -> Option<(f64, f64)> {
             ))
         }
         Err(e) => {
-            println!("gradient_min_distance = {min_distance}: {e}");
+            println!("bounds {gradient} l0 (gradient), {density} l0 (density): {e}");
             None
         }
     }
@@ -86,14 +92,22 @@ fn after_the_squeeze(min_distance: f64) -> Option<(f64, f64)> {
 #[test]
 fn a_reacting_pair_pressed_together_stays_in_the_domain() {
     assert_eq!(
-        after_the_squeeze(0.0),
+        after_the_squeeze(0.0, 0.0),
         None,
-        "the seed's gradient throws it out"
+        "the seed's operators throw it out"
     );
-    let (speed, apart) = after_the_squeeze(0.5).expect("the bounded gradient keeps it");
-    println!("bounded at 0.5 l0: fastest particle {speed:.2} m/s, the pair {apart:.2} l0 apart");
+    let (hard, apart) = after_the_squeeze(0.5, 0.0).expect("the bounded gradient keeps it");
+    println!(
+        "gradient bounded at 0.5 l0: fastest particle {hard:.2} m/s, the pair {apart:.2} l0 apart"
+    );
+    assert!(hard.is_finite() && apart > 0.08, "pushed apart: {apart} l0");
+    let (gentle, apart) = after_the_squeeze(0.5, 0.5).expect("both bounds keep it");
+    println!(
+        "and the number density too: fastest particle {gentle:.2} m/s, the pair {apart:.2} l0 apart"
+    );
+    assert!(apart > 0.08, "pushed apart: {apart} l0");
     assert!(
-        speed.is_finite() && apart > 0.08,
-        "pushed apart: {apart} l0"
+        gentle < 0.2 * hard,
+        "the bounded number density makes the push gentle: {gentle} against {hard} m/s"
     );
 }

@@ -91,6 +91,7 @@ fn every_error_kind_has_a_fixture() {
         "profile_times",
         "settle_time",
         "settle_relaxation",
+        "density_min_distance",
     ] {
         assert!(
             names.contains(&format!("{kind}.toml")),

@@ -117,6 +117,7 @@ fn settings(w: &mut Writer, s: &SolverSettings) {
         clamp_negative_pressure,
         gradient,
         gradient_min_distance,
+        density_min_distance,
         velocity_smoothing,
         gas_velocity_smoothing,
         domain_margin,
@@ -146,6 +147,7 @@ fn settings(w: &mut Writer, s: &SolverSettings) {
         collision_distance,
         restitution,
         gradient_min_distance,
+        density_min_distance,
     ] {
         w.f64(v);
     }
@@ -486,6 +488,7 @@ fn read_settings(r: &mut Reader) -> Result<SolverSettings> {
         collision_distance: f(r, "collision_distance")?,
         restitution: f(r, "restitution")?,
         gradient_min_distance: f(r, "gradient_min_distance")?,
+        density_min_distance: f(r, "density_min_distance")?,
         clamp_negative_pressure: r.bool("solver.clamp_negative_pressure")?,
         gradient: match r.u8("solver.gradient")? {
             0 => GradientForm::MinNeighbour,

@@ -5,7 +5,10 @@
 //! leaves non-reacting gas out, so liquid next to gas is free surface. A
 //! particle is on the free surface when `n*_i < β n0`, or, with the second
 //! test of Gotoh et al. (2003b) switched on, when its neighbour count is below
-//! `β_N N0`.
+//! `β_N N0`. A pair closer than `density_min_distance` l0 counts as if it
+//! were that far apart: the weight is singular at r = 0, and a pair the step
+//! has brought nearly together (the collision guard only stops approach)
+//! would otherwise read as several n0 and be thrown apart by its pressure.
 
 use super::Solver;
 use crate::kernel::density_and_count;
@@ -21,6 +24,7 @@ pub(super) fn number_density(s: &mut Solver) {
             &s.particles,
             &s.neighbours,
             &s.kernels,
+            s.settings.density_min_distance * s.spacing,
             &mut s.number_density,
             &mut s.neighbour_count,
         );
@@ -28,6 +32,7 @@ pub(super) fn number_density(s: &mut Solver) {
     }
     let p = &s.particles;
     let re = s.kernels.density.re;
+    let min_r = s.settings.density_min_distance * s.spacing;
     let neighbours = &s.neighbours;
     // Without a gas phase there is no gas to leave out.
     let counts = |j: usize| p.kind[j] != Kind::Gas;
@@ -39,7 +44,7 @@ pub(super) fn number_density(s: &mut Solver) {
             (*n, *count) = if p.kind[i] == Kind::Dummy {
                 (0.0, 0)
             } else {
-                density_and_count(&p.position, neighbours.near(i), i, re, counts)
+                density_and_count(&p.position, neighbours.near(i), i, re, min_r, counts)
             };
         });
 }

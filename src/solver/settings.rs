@@ -58,6 +58,15 @@ pub struct SolverSettings {
     /// gradient: bounded there too, the gas of a trapped pocket clumps and
     /// opens a free surface inside it. 0 is the seed's gradient.
     pub gradient_min_distance: f64,
+    /// Shortest pair distance the liquid stage's number density sees, in
+    /// l0: a pair closer than this adds the weight it would have at this
+    /// distance. `w(r) = re/r − 1` is singular at r = 0, so without it a
+    /// reacting gas particle 0.08 l0 from a liquid one makes a number
+    /// density near 4.7 n0 and a pressure that throws the pair apart at
+    /// about 20 m/s even through the bounded gradient. The gas stage and the
+    /// reacting-gas thresholds keep the seed's weight. 0 (the default) is
+    /// the seed's; no scene sets it yet (README, "Stability", for why).
+    pub density_min_distance: f64,
     /// Velocity smoothing ε of the liquid (XSPH, Monaghan 1989) applied
     /// after each step: `u_i += ε Σ_j (u_j − u_i) w_ij / n0` over liquid
     /// neighbours within the density radius. 0 turns it off. See the README
@@ -100,6 +109,7 @@ impl Default for SolverSettings {
             clamp_negative_pressure: true,
             gradient: GradientForm::MinNeighbour,
             gradient_min_distance: 0.5,
+            density_min_distance: 0.0,
             velocity_smoothing: 0.3,
             gas_velocity_smoothing: 0.3,
             domain_margin: 0.0,
@@ -475,6 +485,9 @@ impl SolverSettings {
         }
         if !(self.gradient_min_distance >= 0.0 && self.gradient_min_distance < 1.0) {
             return Err(("gradient_min_distance", "must lie in [0, 1) l0".into()));
+        }
+        if !(self.density_min_distance >= 0.0 && self.density_min_distance < 1.0) {
+            return Err(("density_min_distance", "must lie in [0, 1) l0".into()));
         }
         if !(0.0..=1.0).contains(&self.restitution) {
             return Err(("restitution", "must lie in [0, 1]".into()));

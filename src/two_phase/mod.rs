@@ -13,7 +13,7 @@
 pub mod open_space;
 pub mod reacting;
 
-use crate::kernel::{Kernels, LatticeSums, weight};
+use crate::kernel::{Kernels, LatticeSums, bounded_weight, weight};
 use crate::neighbours::NeighbourList;
 use crate::parallel::FrontierSearch;
 use crate::particles::{Kind, Particles, Vec2};
@@ -193,12 +193,15 @@ impl GasPhase {
     /// stage's, over every neighbour, for gas particles and for the liquid
     /// and wall particles within the Laplacian radius of gas (0 elsewhere).
     /// Each sum adds its terms in neighbour order, as a pass of its own
-    /// would.
+    /// would. The liquid stage takes no pair closer than `liquid_min_r`
+    /// \[m\] ([`crate::kernel::bounded_weight`]); the gas stage's sum is
+    /// the seed's.
     pub fn number_densities(
         &mut self,
         particles: &Particles,
         neighbours: &NeighbourList,
         kernels: &Kernels,
+        liquid_min_r: f64,
         liquid: &mut [f64],
         liquid_count: &mut [u32],
     ) {
@@ -226,12 +229,13 @@ impl GasPhase {
                     if may_be_near && is_gas && d2 < re_lap * re_lap {
                         *near = true;
                     }
-                    let w = weight(d2.sqrt(), re);
+                    let r = d2.sqrt();
+                    let w = weight(r, re);
                     if w > 0.0 {
                         *n_gas += w;
                         *c_gas += 1;
                         if !is_gas || reacting[j] {
-                            *n_liquid += w;
+                            *n_liquid += bounded_weight(r, re, liquid_min_r);
                             *c_liquid += 1;
                         }
                     }
@@ -596,7 +600,16 @@ mod tests {
             gas.reacting[i] = true;
         }
         let (mut liquid, mut count) = (vec![0.0; n], vec![0; n]);
-        gas.number_densities(&particles, &neighbours, &kernels, &mut liquid, &mut count);
+        // Bounded at 0.7 l0, so that some of the jittered pairs are.
+        let min_r = 0.7 * l0;
+        gas.number_densities(
+            &particles,
+            &neighbours,
+            &kernels,
+            min_r,
+            &mut liquid,
+            &mut count,
+        );
         let (kind, pos, re) = (&particles.kind, &particles.position, kernels.density.re);
         let re_lap = kernels.laplacian.re;
         let mut near_count = 0;
@@ -604,7 +617,7 @@ mod tests {
             let counted = |j: usize| kind[j] != Kind::Gas || gas.reacting[j];
             let expected = match kind[i] {
                 Kind::Dummy => (0.0, 0),
-                _ => density_and_count(pos, neighbours.of(i), i, re, counted),
+                _ => density_and_count(pos, neighbours.of(i), i, re, min_r, counted),
             };
             assert_eq!(
                 (liquid[i].to_bits(), count[i]),
@@ -617,7 +630,7 @@ mod tests {
                 });
             near_count += usize::from(near);
             let expected = if kind[i] == Kind::Gas || near {
-                density_and_count(pos, neighbours.of(i), i, re, |_| true)
+                density_and_count(pos, neighbours.of(i), i, re, 0.0, |_| true)
             } else {
                 (0.0, 0)
             };
@@ -629,6 +642,14 @@ mod tests {
             );
         }
         assert!(near_count >= 20, "the water's top rows are near the air");
+        let bounded = (0..n)
+            .filter(|&i| kind[i] != Kind::Dummy)
+            .filter(|&i| {
+                let counted = |j: usize| kind[j] != Kind::Gas || gas.reacting[j];
+                liquid[i] != density_and_count(pos, neighbours.of(i), i, re, 0.0, counted).0
+            })
+            .count();
+        assert!(bounded > 0, "some pairs are closer than the bound");
     }
 
     #[test]

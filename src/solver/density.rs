@@ -5,10 +5,11 @@
 //! leaves non-reacting gas out, so liquid next to gas is free surface. A
 //! particle is on the free surface when `n*_i < β n0`, or, with the second
 //! test of Gotoh et al. (2003b) switched on, when its neighbour count is below
-//! `β_N N0`. A pair closer than `density_min_distance` l0 counts as if it
-//! were that far apart: the weight is singular at r = 0, and a pair the step
-//! has brought nearly together (the collision guard only stops approach)
-//! would otherwise read as several n0 and be thrown apart by its pressure.
+//! `β_N N0`. With `density_min_distance` set (0 by default, the seed's
+//! weight) a pair closer than that many l0 counts as if it were that far
+//! apart: the weight is singular at r = 0, and a pair the step has brought
+//! nearly together (the collision guard only stops approach) reads as
+//! several n0 and is thrown apart by its pressure.
 
 use super::Solver;
 use crate::kernel::density_and_count;

@@ -19,13 +19,14 @@ use crate::pressure::PressureRole;
 use rayon::prelude::*;
 
 pub(super) fn number_density(s: &mut Solver) {
+    let min_r = s.settings.density_min_distance * s.spacing;
     if let Some(gas) = s.gas.as_mut() {
         // The gas stage's number density comes out of the same pass.
         gas.number_densities(
             &s.particles,
             &s.neighbours,
             &s.kernels,
-            s.settings.density_min_distance * s.spacing,
+            min_r,
             &mut s.number_density,
             &mut s.neighbour_count,
         );
@@ -33,7 +34,6 @@ pub(super) fn number_density(s: &mut Solver) {
     }
     let p = &s.particles;
     let re = s.kernels.density.re;
-    let min_r = s.settings.density_min_distance * s.spacing;
     let neighbours = &s.neighbours;
     // Without a gas phase there is no gas to leave out.
     let counts = |j: usize| p.kind[j] != Kind::Gas;

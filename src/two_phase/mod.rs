@@ -13,7 +13,7 @@
 pub mod open_space;
 pub mod reacting;
 
-use crate::kernel::{Kernels, LatticeSums, bounded_weight, weight};
+use crate::kernel::{Kernels, LatticeSums, weight};
 use crate::neighbours::NeighbourList;
 use crate::parallel::FrontierSearch;
 use crate::particles::{Kind, Particles, Vec2};
@@ -207,6 +207,9 @@ impl GasPhase {
     ) {
         let (kind, pos) = (&particles.kind, &particles.position);
         let (re, re_lap) = (kernels.density.re, kernels.laplacian.re);
+        // The liquid stage's weight of a pair closer than the bound (the
+        // seed's `w` for every other pair, so nothing is computed twice).
+        let w_at_bound = weight(liquid_min_r, re);
         let reacting = &self.reacting;
         liquid
             .par_iter_mut()
@@ -235,7 +238,7 @@ impl GasPhase {
                         *n_gas += w;
                         *c_gas += 1;
                         if !is_gas || reacting[j] {
-                            *n_liquid += bounded_weight(r, re, liquid_min_r);
+                            *n_liquid += if r < liquid_min_r { w_at_bound } else { w };
                             *c_liquid += 1;
                         }
                     }

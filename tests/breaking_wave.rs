@@ -233,6 +233,13 @@ const AROUND: f64 = 3.0;
 const TOE: f64 = 0.2;
 const SLOPE: f64 = 0.1;
 
+/// The seed's entrained air rises between 2.07 and 2.16 s (method.md §6;
+/// its jet lands at 1.98 s, as this scene's does). The rise over that window
+/// is printed beside the test's own measure, from the mean of the track's
+/// samples up to the first of these times to the mean of those from the
+/// second on (three samples each, 10 ms apart).
+const SEED_RISE: ((f64, f64), (f64, f64)) = ((2.08, 2.10), (2.14, 2.16));
+
 /// The full case, air and all, as `mps run` runs it. The plunging jet
 /// entrains air: the count of reacting gas in `diagnostics.csv` rises after
 /// the jet lands. The entrained air then rises through the water: followed
@@ -241,7 +248,8 @@ const SLOPE: f64 = 0.1;
 /// water they were entrained into. Measured against that water, not the
 /// bed: the bore carries both up the 1/10 slope and thins as it runs up, so
 /// a height above the bed falls with the water around it while the air
-/// rises through it (both figures are printed; README, "Breaking wave").
+/// rises through it (both figures are printed, and the rise over the seed's
+/// window, [`SEED_RISE`]; README, "Breaking wave").
 #[test]
 #[ignore = "9 minutes on 2 cores (README, Breaking wave)"]
 fn the_plunging_jet_entrains_air_that_then_rises() {
@@ -336,11 +344,26 @@ fn the_plunging_jet_entrains_air_that_then_rises() {
         after >= 3.0 && after >= 5.0 * before,
         "no air entrained: {before} -> {after}"
     );
-    // The first and the last 50 ms of the track, for the jitter of a few
-    // dozen particles.
     let mean_of = |part: &[Tracked], f: fn(&Tracked) -> f64| {
         part.iter().map(f).sum::<f64>() / part.len() as f64
     };
+    let samples = |(a, b): (f64, f64)| -> Vec<Tracked> {
+        track
+            .iter()
+            .filter(|k| k.time > a - 1e-3 && k.time < b + 1e-3)
+            .copied()
+            .collect()
+    };
+    let (seed_early, seed_late) = (samples(SEED_RISE.0), samples(SEED_RISE.1));
+    println!(
+        "over the seed's window, {:?} to {:?} s: {:+.2} mm, then {:+.2} mm over its water",
+        SEED_RISE.0,
+        SEED_RISE.1,
+        1e3 * mean_of(&seed_early, Tracked::over_water),
+        1e3 * mean_of(&seed_late, Tracked::over_water)
+    );
+    // The first and the last 50 ms of the track, for the jitter of a few
+    // dozen particles.
     let (early, late) = (&track[..5], &track[track.len() - 5..]);
     let (early_over, late_over) = (
         mean_of(early, Tracked::over_water),

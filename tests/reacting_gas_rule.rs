@@ -19,6 +19,7 @@ fn seed_rule() -> ReactingGasRule {
     ReactingGasRule {
         beta_at: 0.85,
         n0_a2: 10.0,
+        n0_a2_held: 10.0,
         n0: LatticeSums::square_lattice(L0, re).n0,
         re,
     }
@@ -50,13 +51,14 @@ fn index_of(position: &[Vec2], at: (i32, i32)) -> usize {
 fn mark(rule: &ReactingGasRule, kind: &[Kind], position: &[Vec2]) -> (Vec<bool>, usize) {
     let mut neighbours = NeighbourList::new();
     neighbours.build(position, rule.re);
-    let (mut reacting, mut scratch) = (Vec::new(), Vec::new());
+    let (mut reacting, mut previous, mut scratch) = (Vec::new(), Vec::new(), Vec::new());
     let sweeps = mark_reacting_gas(
         rule,
         kind,
         position,
         &neighbours,
         &mut reacting,
+        &mut previous,
         &mut scratch,
     );
     (reacting, sweeps)
@@ -71,7 +73,7 @@ fn gas_pair_entrained_side_by_side_is_caught_by_the_count_test() {
     let none = vec![false; kind.len()];
     for at in [(0, 0), (1, 0)] {
         let i = index_of(&position, at);
-        let t = rule.tests(i, &kind, &position, &neighbours, &none);
+        let t = rule.tests(i, &kind, &position, &neighbours, &none, false);
         // The partner hides the nearest neighbour: 11 of 12 neighbours are
         // liquid, but the density loses w(l0) = 1.1 of n0 = 6.54.
         assert_eq!(t.liquid_count, 11, "{t:?}");
@@ -116,6 +118,7 @@ fn droplet_landing_on_a_gas_particle_is_caught_by_the_density_test() {
         &position,
         &neighbours,
         &vec![false; kind.len()],
+        false,
     );
     assert_eq!(t.liquid_count, 2, "{t:?}");
     assert!(t.by_density && !t.by_count, "{t:?}");
@@ -169,6 +172,7 @@ fn reaction_spreads_through_a_chain_to_a_fixed_point() {
             &position,
             &neighbours,
             &none,
+            false,
         );
         assert!(!t.by_density, "{at:?}: {t:?}");
         t.liquid_count
@@ -226,6 +230,62 @@ proptest! {
             prop_assert_eq!(shuffled[k], reacting[i], "particle {} changed", i);
         }
     }
+}
+
+/// A 2 × 2 cluster of gas in liquid: each of its particles has 9 liquid
+/// neighbours (the count test needs 10) and about 0.59 n0 (the density test
+/// needs 0.85 n0), so the seed's rule leaves it out. A hold of 9 keeps it
+/// reacting if it reacted at the previous step, and only then.
+#[test]
+fn a_hold_keeps_a_shielded_cluster_reacting_only_if_it_reacted() {
+    let cluster = [(0, 0), (1, 0), (0, 1), (1, 1)];
+    let (kind, position) = block(5, &cluster);
+    let mut neighbours = NeighbourList::new();
+    neighbours.build(&position, seed_rule().re);
+    let members: Vec<usize> = cluster.iter().map(|&at| index_of(&position, at)).collect();
+    let run = |rule: &ReactingGasRule, before: bool| {
+        let mut reacting = vec![false; kind.len()];
+        for &i in &members {
+            reacting[i] = before;
+        }
+        let (mut previous, mut scratch) = (Vec::new(), Vec::new());
+        mark_reacting_gas(
+            rule,
+            &kind,
+            &position,
+            &neighbours,
+            &mut reacting,
+            &mut previous,
+            &mut scratch,
+        );
+        members.iter().map(|&i| reacting[i]).collect::<Vec<bool>>()
+    };
+    let seed = seed_rule();
+    let t = seed.tests(
+        members[0],
+        &kind,
+        &position,
+        &neighbours,
+        &vec![false; kind.len()],
+        true,
+    );
+    assert_eq!(t.liquid_count, 9, "{t:?}");
+    assert!(!t.by_density, "{t:?}");
+    assert_eq!(
+        run(&seed, true),
+        [false; 4],
+        "without a hold the marks lapse"
+    );
+    let held = ReactingGasRule {
+        n0_a2_held: 9.0,
+        ..seed
+    };
+    assert_eq!(run(&held, true), [true; 4], "the hold keeps them");
+    assert_eq!(
+        run(&held, false),
+        [false; 4],
+        "the hold does not start a reaction"
+    );
 }
 
 /// A small deterministic generator for the shuffles (values in [0, 1)).

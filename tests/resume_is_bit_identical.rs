@@ -248,6 +248,20 @@ fn a_two_phase_checkpoint_steps_exactly_like_the_saved_solver() {
 }
 
 #[test]
+fn a_checkpoint_with_a_reacting_hold_steps_exactly_like_the_saved_solver() {
+    // The hold reads the previous step's reacting marks: a checkpoint must
+    // carry them and the setting.
+    let mut scene = Scene::load(Path::new("cases/bubble_at_rest.toml")).unwrap();
+    scene.two_phase.reacting_hold = 7.0;
+    checkpoint_steps_exactly(&scene, 20, |original, copy| {
+        assert_eq!(copy.two_phase.reacting_hold, 7.0);
+        let (a, b) = (original.gas.as_ref().unwrap(), copy.gas.as_ref().unwrap());
+        assert!(a.reacting.iter().any(|&r| r), "the bubble has reacting gas");
+        assert_eq!(a.reacting, b.reacting);
+    });
+}
+
+#[test]
 fn a_sealed_pocket_checkpoint_steps_exactly_like_the_saved_solver() {
     // The next liquid stage reads the pocket's pressure from the last gas
     // stage: a checkpoint must carry it.

@@ -91,6 +91,9 @@ def parse(log):
     rise = re.search(r"over its water: ([-+\d.]+) mm, then ([-+\d.]+) mm", log)
     if rise:
         result["early"], result["late"] = float(rise[1]), float(rise[2])
+    seed = re.search(r"over the seed's window, .*? s: ([-+\d.]+) mm, then ([-+\d.]+) mm", log)
+    if seed:
+        result["seed_from"], result["seed_to"] = float(seed[1]), float(seed[2])
     stop = re.search(r"the run: (.*)", log)
     if stop:
         result["stopped"] = stop[1].strip()
@@ -113,19 +116,26 @@ def run_one(binary, out, dt_max, settings, env):
 
 def table(rows):
     lines = ["| dt_max [s] | reacting, shoaling / entrained | air in water | "
-             "air over its water, first / last 50 ms [mm] | gain [mm] | test |",
-             "|---|---|---|---|---|---|"]
+             "air over its water, 2.08-2.10 / 2.14-2.16 s (the seed's window) [mm] | "
+             "gain [mm] | first / last 50 ms (the test's) [mm] | gain [mm] | test |",
+             "|---|---|---|---|---|---|---|---|"]
     for dt_max, r in rows:
         count = (f"{r['shoaling']:.2f} / {r['entrained']:.2f}"
                  if "shoaling" in r else "–")
         air = f"{r['air']} in {r['water']}" if "air" in r else "–"
+        if "seed_from" in r:
+            seed = f"{r['seed_from']:+.2f} / {r['seed_to']:+.2f}"
+            seed_gain = f"{r['seed_to'] - r['seed_from']:+.2f}"
+        else:
+            seed, seed_gain = "–", "–"
         if "early" in r:
             rise = f"{r['early']:+.2f} / {r['late']:+.2f}"
             gain = f"{r['late'] - r['early']:+.2f}"
         else:
             rise, gain = "–", "–"
         verdict = "passes" if r["passed"] else r.get("stopped", "fails")
-        lines.append(f"| {dt_max:g} | {count} | {air} | {rise} | {gain} | {verdict} |")
+        lines.append(f"| {dt_max:g} | {count} | {air} | {seed} | {seed_gain} | {rise} | "
+                     f"{gain} | {verdict} |")
     return "\n".join(lines)
 
 

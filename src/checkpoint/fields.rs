@@ -57,6 +57,7 @@ pub fn encode(solver: &Solver, scene: &Scene, progress: Option<&RunProgress>) ->
         coupling,
         beta_at,
         n0_a2,
+        reacting_hold,
         reacting_motion,
         sealed_gas_pressure,
     } = solver.two_phase;
@@ -66,6 +67,7 @@ pub fn encode(solver: &Solver, scene: &Scene, progress: Option<&RunProgress>) ->
     });
     w.f64(beta_at);
     w.f64(n0_a2);
+    w.f64(reacting_hold);
     w.u8(match reacting_motion {
         ReactingMotion::GasStage => 0,
         ReactingMotion::LiquidStage => 1,
@@ -354,6 +356,7 @@ pub fn decode(payload: &[u8]) -> Result<Decoded> {
         },
         beta_at: r.f64("two_phase.beta_at")?,
         n0_a2: r.f64("two_phase.n0_a2")?,
+        reacting_hold: r.f64("two_phase.reacting_hold")?,
         reacting_motion: match r.u8("two_phase.reacting_motion")? {
             0 => ReactingMotion::GasStage,
             1 => ReactingMotion::LiquidStage,

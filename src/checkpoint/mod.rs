@@ -37,7 +37,7 @@ pub const FILE_NAME: &str = "checkpoint";
 /// The version this build writes and the only one it reads. Bump it whenever
 /// the payload changes: an old file is then refused with a clear message
 /// instead of being misread.
-pub const FORMAT_VERSION: u32 = 11;
+pub const FORMAT_VERSION: u32 = 12;
 
 const MAGIC: &[u8; 8] = b"MPSCHKPT";
 /// Magic, version, payload length, checksum.

@@ -981,6 +981,20 @@ max = [1.0, 1.0]
     }
 
     #[test]
+    fn the_reacting_hold_is_read_and_capped_at_n0_a2() {
+        let load = |lines: &str| {
+            let text = format!("{BASE}\n[two_phase]\n{lines}\n");
+            Scene::parse(&text, Path::new("t.toml")).unwrap().two_phase
+        };
+        let held = load("reacting_hold = 7");
+        assert_eq!((held.reacting_hold, held.n0_a2_held()), (7.0, 7.0));
+        assert_eq!(load("n0_a2 = 10").n0_a2_held(), 10.0, "no hold by default");
+        assert_eq!(load("reacting_hold = 12").n0_a2_held(), 10.0);
+        let e = err(&format!("{BASE}\n[two_phase]\nreacting_hold = -1\n"));
+        assert_eq!((e.line, e.field.as_str()), (20, "two_phase.reacting_hold"));
+    }
+
+    #[test]
     fn misplaced_gravity_gets_a_hint() {
         let e = err(&BASE.replace("spacing = 0.05", "spacing = 0.05\ngravity = [0, -9.81]"));
         assert_eq!(e.field, "particles.gravity");

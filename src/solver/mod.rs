@@ -342,6 +342,7 @@ impl Solver {
             let rule = ReactingGasRule {
                 beta_at: self.two_phase.beta_at,
                 n0_a2: self.two_phase.n0_a2,
+                n0_a2_held: self.two_phase.n0_a2_held(),
                 n0: self.kernels.density.n0,
                 re: self.kernels.density.re,
             };

@@ -265,6 +265,11 @@ pub struct TwoPhaseSettings {
     /// Count threshold n0^a2: a gas particle with at least this many liquid
     /// neighbours (step weight within the density radius) is reacting gas. ≥ 1.
     pub n0_a2: f64,
+    /// **[choice]** beyond the seed: the count threshold that keeps a gas
+    /// particle reacting if it reacted at the previous step (a hold against
+    /// flicker at the thresholds). 0 (the default) is no hold, the seed's
+    /// rule; otherwise at least 1, and taken as `n0_a2` where it exceeds it.
+    pub reacting_hold: f64,
     /// Which pressure moves reacting gas.
     pub reacting_motion: ReactingMotion,
     /// **[choice]** beyond the seed (improved coupling only): a free-surface
@@ -295,6 +300,7 @@ impl Default for TwoPhaseSettings {
             coupling: Coupling::Improved,
             beta_at: 0.85,
             n0_a2: 10.0,
+            reacting_hold: 0.0,
             reacting_motion: ReactingMotion::LiquidStage,
             sealed_gas_pressure: true,
         }
@@ -322,7 +328,27 @@ impl TwoPhaseSettings {
                 format!("must be a number of at least 1, got {}", self.n0_a2),
             ));
         }
+        if !(self.reacting_hold == 0.0
+            || (self.reacting_hold.is_finite() && self.reacting_hold >= Self::N0_A2_MIN))
+        {
+            return Err((
+                "reacting_hold",
+                format!(
+                    "must be 0 (no hold) or a number of at least 1, got {}",
+                    self.reacting_hold
+                ),
+            ));
+        }
         Ok(())
+    }
+
+    /// The count threshold for gas that reacted at the previous step.
+    pub fn n0_a2_held(&self) -> f64 {
+        if self.reacting_hold == 0.0 {
+            self.n0_a2
+        } else {
+            self.reacting_hold.min(self.n0_a2)
+        }
     }
 }
 

@@ -34,6 +34,8 @@ pub struct GasPhase {
     /// Reacting gas of the current step (false for every non-gas particle).
     pub reacting: Vec<bool>,
     reacting_scratch: Vec<bool>,
+    /// The previous step's marks, while the rule runs (for the hold).
+    reacting_before: Vec<bool>,
     /// Sweeps the reacting-gas rule took to reach its fixed point.
     pub reacting_sweeps: usize,
     /// Gas-stage pressure \[Pa\] of gas particles and of the liquid and wall
@@ -66,6 +68,7 @@ impl GasPhase {
             settings,
             reacting: vec![false; n],
             reacting_scratch: vec![false; n],
+            reacting_before: vec![false; n],
             reacting_sweeps: 0,
             pressure: vec![0.0; n],
             number_density: vec![0.0; n],
@@ -94,6 +97,7 @@ impl GasPhase {
             &particles.position,
             neighbours,
             &mut self.reacting,
+            &mut self.reacting_before,
             &mut self.reacting_scratch,
         );
     }

@@ -18,6 +18,12 @@
 //! is iterated to a fixed point. Each sweep reads only the previous sweep's
 //! set and the set only grows, so the result is the same whatever the
 //! particle order or thread count.
+//!
+//! **[choice]** beyond the seed, off unless a scene sets it: a hold. A
+//! particle that reacted at the previous step passes the count test with
+//! fewer neighbours (`n0_a2_held`), so entrained air that the flow shuffles
+//! at the edge of the thresholds does not flicker in and out of the liquid
+//! stage from one step to the next.
 
 use crate::kernel::weight;
 use crate::neighbours::NeighbourList;
@@ -31,6 +37,9 @@ pub struct ReactingGasRule {
     pub beta_at: f64,
     /// n0^a2: liquid neighbours (step weight) that make a gas particle react.
     pub n0_a2: f64,
+    /// The count threshold for a particle that reacted at the previous step
+    /// (at most `n0_a2`; equal to it without a hold, the seed's rule).
+    pub n0_a2_held: f64,
     /// Reference number density n0 of the density radius.
     pub n0: f64,
     /// Density radius re \[m\].
@@ -51,7 +60,8 @@ pub struct ReactingTests {
 }
 
 impl ReactingGasRule {
-    /// Both tests for particle `i`, given the current reacting set.
+    /// Both tests for particle `i`, given the current reacting set and
+    /// whether `i` reacted at the previous step.
     pub fn tests(
         &self,
         i: usize,
@@ -59,6 +69,7 @@ impl ReactingGasRule {
         position: &[Vec2],
         neighbours: &NeighbourList,
         reacting: &[bool],
+        was_reacting: bool,
     ) -> ReactingTests {
         let (mut standard, mut count) = (0.0, 0usize);
         let ri = position[i];
@@ -77,7 +88,12 @@ impl ReactingGasRule {
             liquid_density: standard,
             liquid_count: count,
             by_density: standard >= self.beta_at * self.n0,
-            by_count: count as f64 >= self.n0_a2,
+            by_count: count as f64
+                >= if was_reacting {
+                    self.n0_a2_held
+                } else {
+                    self.n0_a2
+                },
         }
     }
 
@@ -88,15 +104,18 @@ impl ReactingGasRule {
         position: &[Vec2],
         neighbours: &NeighbourList,
         reacting: &[bool],
+        was_reacting: bool,
     ) -> bool {
-        let t = self.tests(i, kind, position, neighbours, reacting);
+        let t = self.tests(i, kind, position, neighbours, reacting, was_reacting);
         t.by_density || t.by_count
     }
 }
 
 /// Marks the reacting gas particles in `reacting` (resized to the particle
-/// count; false for every non-gas particle). `scratch` is reused between
-/// calls. `neighbours.near` must cover the rule's radius. Returns the number of
+/// count; false for every non-gas particle). On entry `reacting` holds the
+/// previous step's marks, which the hold reads (any length: a particle beyond
+/// it did not react). `scratch` and `previous` are reused between calls.
+/// `neighbours.near` must cover the rule's radius. Returns the number of
 /// sweeps until nothing changed (at least 1).
 pub fn mark_reacting_gas(
     rule: &ReactingGasRule,
@@ -104,9 +123,12 @@ pub fn mark_reacting_gas(
     position: &[Vec2],
     neighbours: &NeighbourList,
     reacting: &mut Vec<bool>,
+    previous: &mut Vec<bool>,
     scratch: &mut Vec<bool>,
 ) -> usize {
     let n = kind.len();
+    std::mem::swap(reacting, previous);
+    previous.resize(n, false);
     reacting.clear();
     reacting.resize(n, false);
     scratch.clear();
@@ -115,13 +137,14 @@ pub fn mark_reacting_gas(
     loop {
         sweeps += 1;
         let current: &[bool] = reacting;
+        let was: &[bool] = previous;
         let changed = scratch
             .par_iter_mut()
             .enumerate()
             .map(|(i, next)| {
                 *next = current[i]
                     || (kind[i] == Kind::Gas
-                        && rule.reacts(i, kind, position, neighbours, current));
+                        && rule.reacts(i, kind, position, neighbours, current, was[i]));
                 *next != current[i]
             })
             .filter(|&c| c)

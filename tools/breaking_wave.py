@@ -41,7 +41,11 @@ import os
 import re
 import sys
 
-import numpy as np
+try:
+    import numpy as np
+except ImportError:
+    sys.exit("breaking_wave.py: needs numpy (and matplotlib for --figure): "
+             "pip install numpy matplotlib")
 
 L0 = 0.002
 DEPTH = float(os.environ.get("DEPTH", "0.08"))

@@ -49,9 +49,19 @@ fn index_of(position: &[Vec2], at: (i32, i32)) -> usize {
 }
 
 fn mark(rule: &ReactingGasRule, kind: &[Kind], position: &[Vec2]) -> (Vec<bool>, usize) {
+    mark_after(rule, kind, position, Vec::new())
+}
+
+/// [`mark`] with `before` as the previous step's marks (which the hold reads).
+fn mark_after(
+    rule: &ReactingGasRule,
+    kind: &[Kind],
+    position: &[Vec2],
+    before: Vec<bool>,
+) -> (Vec<bool>, usize) {
     let mut neighbours = NeighbourList::new();
     neighbours.build(position, rule.re);
-    let (mut reacting, mut previous, mut scratch) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut reacting, mut previous, mut scratch) = (before, Vec::new(), Vec::new());
     let sweeps = mark_reacting_gas(
         rule,
         kind,
@@ -243,21 +253,12 @@ fn a_hold_keeps_a_shielded_cluster_reacting_only_if_it_reacted() {
     let mut neighbours = NeighbourList::new();
     neighbours.build(&position, seed_rule().re);
     let members: Vec<usize> = cluster.iter().map(|&at| index_of(&position, at)).collect();
-    let run = |rule: &ReactingGasRule, before: bool| {
-        let mut reacting = vec![false; kind.len()];
+    let run = |rule: &ReactingGasRule, reacted: bool| {
+        let mut before = vec![false; kind.len()];
         for &i in &members {
-            reacting[i] = before;
+            before[i] = reacted;
         }
-        let (mut previous, mut scratch) = (Vec::new(), Vec::new());
-        mark_reacting_gas(
-            rule,
-            &kind,
-            &position,
-            &neighbours,
-            &mut reacting,
-            &mut previous,
-            &mut scratch,
-        );
+        let (reacting, _) = mark_after(rule, &kind, &position, before);
         members.iter().map(|&i| reacting[i]).collect::<Vec<bool>>()
     };
     let seed = seed_rule();

@@ -4,7 +4,8 @@
 //! found a case outside its bound; 2 bad input (scene
 //! file, options, a damaged or foreign checkpoint); 3 the run diverged;
 //! 4 interrupted by SIGINT, SIGTERM or SIGHUP after writing a checkpoint
-//! (`mps run --resume DIR` continues it); 130 a second such signal arrived
+//! (`mps run --resume DIR` continues it), or while the layout settled
+//! before t = 0, with nothing written; 130 a second such signal arrived
 //! before the checkpoint was written, and the process ended at once.
 
 mod explorer;
@@ -20,6 +21,9 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
+
+/// How often `mps run` prints a progress line when stderr is not a terminal.
+const PROGRESS_LINE_EVERY: std::time::Duration = std::time::Duration::from_secs(30);
 
 /// Exit code of a run stopped by a signal once its checkpoint is written.
 const EXIT_INTERRUPTED: u8 = 4;
@@ -57,15 +61,21 @@ struct ExploreArgs {
     /// Output folder for diagnostics and frames; default: out/<scene file stem>.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Worker threads of the solver; default: one per core.
-    #[arg(long)]
-    threads: Option<usize>,
+    /// Worker threads of the solver (1 to 1024); default: one per core.
+    #[arg(long, value_parser = threads_parser(), allow_negative_numbers = true)]
+    threads: Option<u16>,
     /// Replace the output of an earlier run in the output folder.
     #[arg(long)]
     force: bool,
     /// Start paused (space starts the run).
     #[arg(long)]
     paused: bool,
+}
+
+/// `--threads`: at least one, and no more than a pool can sensibly start
+/// (100,000 asked for took a minute creating threads and never ran).
+fn threads_parser() -> clap::builder::RangedI64ValueParser<u16> {
+    clap::value_parser!(u16).range(1..=1024)
 }
 
 /// The scene the explorer opens without a CASE argument.
@@ -83,27 +93,27 @@ enum Command {
         #[arg(required_unless_present = "resume")]
         case: Option<PathBuf>,
         /// Simulated end time [s]; default: the scene's output.end_time.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         until: Option<f64>,
         /// Output folder; default: out/<scene file stem>.
         #[arg(long)]
         out: Option<PathBuf>,
         /// Interval between VTK frames [s]; default: the scene's output.vtk_interval.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         vtk_every: Option<f64>,
         /// Write VTK frames as ASCII instead of base64 binary.
         #[arg(long)]
         vtk_ascii: bool,
-        /// Worker threads; default: one per core.
-        #[arg(long)]
-        threads: Option<usize>,
+        /// Worker threads (1 to 1024); default: one per core.
+        #[arg(long, value_parser = threads_parser(), allow_negative_numbers = true)]
+        threads: Option<u16>,
         /// Replace the output of an earlier run in the output folder.
         #[arg(long)]
         force: bool,
         /// Also write a checkpoint (DIR/checkpoint) every DT seconds of
         /// simulated time; default: only when interrupted (on --resume: keep
         /// the interval the run was started with).
-        #[arg(long, value_name = "DT")]
+        #[arg(long, value_name = "DT", allow_negative_numbers = true)]
         checkpoint_every: Option<f64>,
         /// Continue the run in DIR from DIR/checkpoint, appending to its
         /// output as if it had never stopped; --until may extend it.
@@ -132,8 +142,8 @@ enum Command {
         /// Output folder of the report.
         #[arg(long, default_value = "out/validate")]
         out: PathBuf,
-        /// Worker threads; default: one per core.
-        #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+        /// Worker threads (1 to 1024); default: one per core.
+        #[arg(long, value_parser = threads_parser(), allow_negative_numbers = true)]
         threads: Option<u16>,
     },
 }
@@ -163,7 +173,7 @@ fn main() -> ExitCode {
         } => {
             if let Some(dir) = resume {
                 let job = Job::Resume { dir, until };
-                return run(job, checkpoint_every, threads);
+                return run(job, checkpoint_every, threads.map(usize::from));
             }
             let case = case.expect("clap requires a case without --resume");
             let scene = match Scene::load(&case) {
@@ -184,7 +194,11 @@ fn main() -> ExitCode {
                 overwrite: force,
             };
             let scene = Box::new(scene);
-            run(Job::Fresh { scene, options }, checkpoint_every, threads)
+            run(
+                Job::Fresh { scene, options },
+                checkpoint_every,
+                threads.map(usize::from),
+            )
         }
     }
 }
@@ -257,6 +271,9 @@ fn check(case: &Path) -> ExitCode {
         Ok(s) => s,
         Err(e) => return fail(2, &e.to_string()),
     };
+    if let Err(e) = mps::run::first_step_fits(&scene, &solver) {
+        return fail(2, &e.to_string());
+    }
     let p = &solver.particles;
     let k = &solver.kernels;
     // Written to a buffer first: a closed pipe (`mps check … | head`) must
@@ -307,9 +324,6 @@ fn check(case: &Path) -> ExitCode {
 }
 
 fn run(job: Job, checkpoint_every: Option<f64>, threads: Option<usize>) -> ExitCode {
-    if threads == Some(0) {
-        return fail(2, "--threads must be at least 1");
-    }
     let stop = match stop_on_signals() {
         Ok(stop) => stop,
         Err(e) => return fail(1, &format!("cannot install signal handlers: {e}")),
@@ -342,7 +356,20 @@ fn run(job: Job, checkpoint_every: Option<f64>, threads: Option<usize>) -> ExitC
         Job::Fresh { options, .. } => Some(options.until),
         Job::Resume { until, .. } => *until,
     };
+    // Without a terminal (nohup, a batch queue) a plain line now and then.
+    let started = std::time::Instant::now();
+    let mut last_line = started;
     let mut progress = |s: &Solver| {
+        if bar.is_none() && last_line.elapsed() >= PROGRESS_LINE_EVERY {
+            last_line = std::time::Instant::now();
+            let of = until.map_or(String::new(), |end| format!(" of {end} s"));
+            say(&format!(
+                "mps: t = {:.4} s{of}, step {}, {:.0} s wall",
+                s.time,
+                s.step,
+                started.elapsed().as_secs_f64()
+            ));
+        }
         if let Some(bar) = &bar
             && s.step.is_multiple_of(10)
         {
@@ -379,6 +406,10 @@ fn run(job: Job, checkpoint_every: Option<f64>, threads: Option<usize>) -> ExitC
                 job.out().display()
             ));
             ExitCode::SUCCESS
+        }
+        Err(e @ RunError::InterruptedSettling { .. }) => {
+            say(&format!("mps: {e}"));
+            ExitCode::from(EXIT_INTERRUPTED)
         }
         Err(e @ RunError::Interrupted { .. }) => {
             say(&format!(
@@ -417,6 +448,14 @@ fn explore(args: ExploreArgs) -> ExitCode {
             }
         }
     };
+    if restored.is_none() {
+        let first = Solver::from_scene(&scene)
+            .map_err(RunError::from)
+            .and_then(|solver| mps::run::first_step_fits(&scene, &solver));
+        if let Err(e) = first {
+            return fail(2, &e.to_string());
+        }
+    }
     if !(std::io::stdout().is_terminal() && std::io::stdin().is_terminal()) {
         return fail(
             2,
@@ -436,7 +475,7 @@ fn explore(args: ExploreArgs) -> ExitCode {
             .out
             .unwrap_or_else(|| Path::new("out").join(default_out)),
         overwrite: args.force,
-        threads: args.threads,
+        threads: args.threads.map(usize::from),
         vtk_format: VtkFormat::Binary,
         start_paused: args.paused,
     };

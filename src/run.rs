@@ -98,6 +98,13 @@ pub enum RunError {
         time: f64,
         step: u64,
     },
+    /// Stopped on request while the layout settled (`particles.settle_time`),
+    /// before the clock started: nothing was written, nothing can resume.
+    #[error(
+        "interrupted while settling the layout, at t = {time:.4} s before the clock starts; \
+         nothing was written"
+    )]
+    InterruptedSettling { time: f64 },
 }
 
 fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
@@ -434,6 +441,22 @@ fn positive(option: &str, value: Option<f64>) -> Result<(), RunError> {
     }
 }
 
+/// Refuses a scene whose first time step is already shorter than
+/// `solver.dt_min`, which the run would report as a divergence at step 0;
+/// names the limit that sets it.
+pub fn first_step_fits(scene: &Scene, solver: &Solver) -> Result<(), RunError> {
+    let dt = solver.next_time_step();
+    if dt >= scene.solver.dt_min {
+        return Ok(());
+    }
+    let limit = solver.time_step_limit();
+    Err(RunError::Options(format!(
+        "{}: the first time step, {dt:.3e} s, is shorter than solver.dt_min = {:e} s; it is set by {limit}",
+        scene.source.display(),
+        scene.solver.dt_min
+    )))
+}
+
 /// [`run`], writing checkpoints and stopping as `checkpointing` says.
 pub fn run_checkpointed(
     scene: &Scene,
@@ -444,7 +467,30 @@ pub fn run_checkpointed(
     positive("--until", Some(options.until))?;
     positive("--vtk-every", options.vtk_every)?;
     positive("--checkpoint-every", checkpointing.every)?;
-    let mut solver = Solver::start(scene)?;
+    if options.until < scene.solver.dt_min {
+        return Err(RunError::Options(format!(
+            "--until {:e} s is shorter than the shortest step the scene allows, solver.dt_min = {:e} s",
+            options.until, scene.solver.dt_min
+        )));
+    }
+    if options.out.exists() && !options.out.is_dir() {
+        return Err(RunError::Options(format!(
+            "--out {} is a file, not a folder",
+            options.out.display()
+        )));
+    }
+    let solver = Solver::from_scene(scene)?;
+    first_step_fits(scene, &solver)?;
+    let mut solver = solver;
+    let stop = checkpointing.stop.as_deref();
+    let stopped = || stop.is_some_and(|s| s.load(Ordering::Relaxed));
+    let settled = solver.settle_for(scene, &mut |s| {
+        progress(s);
+        !stopped()
+    })?;
+    if !settled {
+        return Err(RunError::InterruptedSettling { time: solver.time });
+    }
     prepare_output(&options.out, options.overwrite)?;
     let mut recorder = Recorder::new(scene, &options.out, options.vtk_format);
     let mut schedule = RunProgress {
@@ -466,7 +512,6 @@ pub fn run_checkpointed(
     if options.vtk_every.is_some() {
         recorder.write_numbered_frame(&solver)?;
     }
-    let stop = checkpointing.stop.as_deref();
     let run = Session {
         scene,
         out: &options.out,
@@ -616,8 +661,23 @@ fn reached(at: f64, time: f64) -> bool {
 /// Moves a schedule mark past `time` in steps of `every`, adding exactly as
 /// an uninterrupted run would (the mark itself is checkpointed, never
 /// recomputed).
+///
+/// An interval far shorter than the step (down to below the clock's
+/// resolution, where adding it would not move the mark at all) jumps the
+/// mark to the step in one multiplication, so a row, frame or checkpoint is
+/// written at every step instead of the loop never ending; no interval a
+/// run can honour is that short, so its marks are unchanged.
 fn advance(at: &mut f64, every: f64, time: f64) {
+    let behind = (time - *at) / every;
+    if behind > 1e6 {
+        *at = time + every;
+    }
     while *at <= time * (1.0 + 1e-12) {
-        *at += every;
+        let next = *at + every;
+        if next == *at {
+            *at = time + every.max(time * 1e-12);
+            break;
+        }
+        *at = next;
     }
 }

@@ -33,8 +33,26 @@ fn progress_line(r: &RunRecord) -> String {
 
 /// Exit code 0 when every baseline run is within its bound, 1 otherwise
 /// (or when the report cannot be written).
+/// Creates `out` if needed and checks that a file can be written into it.
+fn writable_folder(out: &Path) -> Result<(), String> {
+    if out.exists() && !out.is_dir() {
+        return Err("is a file, not a folder".into());
+    }
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create the folder: {e}"))?;
+    let probe = out.join(".mps-validate-write-test");
+    std::fs::write(&probe, b"").map_err(|e| format!("cannot write into the folder: {e}"))?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
 pub fn run(quick: bool, out: &Path, threads: Option<usize>) -> ExitCode {
     let mode = if quick { Mode::Quick } else { Mode::Full };
+    // The report is written at the end, after minutes of runs: a folder it
+    // cannot go into is refused first.
+    if let Err(why) = writable_folder(out) {
+        say(&format!("mps: error: --out {}: {why}", out.display()));
+        return ExitCode::from(2);
+    }
     let pool = match rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()

@@ -92,6 +92,9 @@ fn every_error_kind_has_a_fixture() {
         "settle_time",
         "settle_relaxation",
         "density_min_distance",
+        "solver_cg_tolerance",
+        "profile_bin",
+        "polygon_crossing",
     ] {
         assert!(
             names.contains(&format!("{kind}.toml")),

@@ -78,3 +78,19 @@ fn subcommands_still_parse() {
     let run = mps(&["run", "tests/fixtures/bad/negative_spacing.toml"], root);
     assert_eq!(run.status.code(), Some(2));
 }
+
+#[test]
+fn a_scene_too_fast_to_step_is_reported_before_the_terminal_is_touched() {
+    let dir = tempfile::tempdir().unwrap();
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("cases/still_water.toml")).unwrap();
+    // Its first step, 0.2 l0^2 / nu, would be 5e-12 s, under dt_min.
+    let scene = dir.path().join("viscous.toml");
+    std::fs::write(&scene, format!("{text}\n[liquid]\nviscosity = 1e9\n")).unwrap();
+    let out = mps(&[scene.to_str().unwrap()], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("shorter than solver.dt_min"), "{stderr}");
+    assert!(out.stdout.is_empty(), "no escape sequences on stdout");
+    assert!(!dir.path().join("out").exists());
+}

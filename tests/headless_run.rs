@@ -1,7 +1,9 @@
 //! `mps run` end to end: the output folder holds a diagnostics CSV, VTK
 //! frames that read back with every particle and field, and a .pvd listing
 //! every frame; a diverging run exits with code 3 and keeps its frames plus
-//! the last state; the same input and thread count give identical output.
+//! the last state; the same input and thread count give identical output;
+//! options it cannot honour are refused with code 2 before anything is
+//! written.
 
 use mps::output::csv::CsvTable;
 use mps::output::pvd::PvdCollection;
@@ -14,6 +16,16 @@ fn mps(args: &[&str]) -> Output {
         .args(args)
         .output()
         .expect("the mps binary runs")
+}
+
+/// Runs `mps` and fails the test, with its stderr, unless it succeeds.
+fn run_ok(args: &[&str]) {
+    let result = mps(args);
+    assert!(
+        result.status.success(),
+        "{}",
+        String::from_utf8_lossy(&result.stderr)
+    );
 }
 
 fn run_still_water(out: &Path, threads: &str) -> Output {
@@ -172,7 +184,7 @@ fn a_velocity_profile_is_written_once_at_each_requested_time() {
     let scene = dir.path().join("profiled.toml");
     std::fs::write(&scene, text).unwrap();
     let out = dir.path().join("out");
-    let result = mps(&[
+    run_ok(&[
         "run",
         scene.to_str().unwrap(),
         "--until",
@@ -180,11 +192,6 @@ fn a_velocity_profile_is_written_once_at_each_requested_time() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(
-        result.status.success(),
-        "{}",
-        String::from_utf8_lossy(&result.stderr)
-    );
     let mut files: Vec<_> = std::fs::read_dir(out.join("profiles"))
         .unwrap()
         .map(|e| e.unwrap().file_name().into_string().unwrap())
@@ -215,4 +222,94 @@ fn a_velocity_profile_is_written_once_at_each_requested_time() {
         assert!(r[3] >= 1.0);
     }
     assert!(rows[0][0] < 0.01 && rows[29][0] > 0.14);
+}
+
+/// Still water with its output interval and `[liquid]` table of a test's
+/// choosing.
+fn still_water_with(dir: &Path, name: &str, interval: &str, liquid: &str) -> std::path::PathBuf {
+    let text = std::fs::read_to_string("cases/still_water.toml").unwrap();
+    assert!(text.contains("\ninterval = 0.01\n"), "the case's interval");
+    let text = text.replace("\ninterval = 0.01\n", &format!("\ninterval = {interval}\n"));
+    let text = format!("{text}\n[liquid]\n{liquid}\n");
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn an_interval_below_the_clock_resolution_writes_a_row_per_step() {
+    // 1e-300 s added to t = 0.001 s does not move it: the schedule must
+    // still move on (it spun for ever), writing a row at every step.
+    let dir = tempfile::tempdir().unwrap();
+    let scene = still_water_with(dir.path(), "tiny.toml", "1e-300", "");
+    let out = dir.path().join("out");
+    run_ok(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--until",
+        "0.005",
+        "--vtk-every",
+        "1e-300",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let csv = CsvTable::load(&out.join("diagnostics.csv")).unwrap();
+    let step = csv.columns().iter().position(|c| c == "step").unwrap();
+    let steps: Vec<f64> = (0..csv.rows()).map(|r| csv.row(r)[step]).collect();
+    assert!(steps.len() > 5, "{steps:?}");
+    for (k, s) in steps.iter().enumerate() {
+        assert_eq!(*s, k as f64, "a row per step, from step 0: {steps:?}");
+    }
+    let pvd = PvdCollection::load(&out.join("run.pvd")).unwrap();
+    assert_eq!(pvd.entries().len(), steps.len(), "a frame per step");
+}
+
+#[test]
+fn options_it_cannot_honour_are_refused_before_anything_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("a_file");
+    std::fs::write(&file, "not a folder").unwrap();
+    let out = dir.path().join("out");
+    let out = out.to_str().unwrap();
+    let viscous = still_water_with(dir.path(), "viscous.toml", "0.01", "viscosity = 1e9");
+    let viscous = viscous.to_str().unwrap();
+    let cases: [(&[&str], &str); 7] = [
+        (&["--until", "1e-300"], "solver.dt_min"),
+        (&["--until", "-1"], "--until must be a positive time"),
+        (
+            &["--vtk-every", "-0.5"],
+            "--vtk-every must be a positive time",
+        ),
+        (&["--threads", "0"], "--threads"),
+        (&["--threads", "100000"], "--threads"),
+        (
+            &["--out", file.to_str().unwrap()],
+            "is a file, not a folder",
+        ),
+        (&["--scene", viscous], "the viscous limit"),
+    ];
+    for (extra, expected) in cases {
+        let mut args = vec!["run"];
+        match extra {
+            ["--scene", path] => args.push(path),
+            _ => args.push("cases/still_water.toml"),
+        }
+        if !extra.contains(&"--out") {
+            args.extend(["--out", out]);
+        }
+        if extra[0] != "--scene" {
+            args.extend(extra);
+        }
+        let result = mps(&args);
+        let stderr = String::from_utf8_lossy(&result.stderr);
+        assert_eq!(result.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+        assert!(!Path::new(out).exists(), "{args:?} left {out}");
+    }
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "not a folder");
+    // `mps check` knows the first step too.
+    let check = mps(&["check", viscous]);
+    assert_eq!(check.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&check.stderr);
+    assert!(stderr.contains("shorter than solver.dt_min"), "{stderr}");
 }

@@ -104,3 +104,39 @@ fn a_run_stopped_by_sigterm_resumes_to_the_output_of_an_uninterrupted_run() {
     );
     assert!(wall[rows_at_stop] >= wall_at_stop);
 }
+
+#[test]
+fn a_run_stopped_while_its_layout_settles_exits_4_and_writes_nothing() {
+    use std::io::{BufRead, BufReader};
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("cases/still_water.toml").unwrap();
+    // Longer than any test waits: the signal must end it, not the clock.
+    let text = text.replace("[particles]\n", "[particles]\nsettle_time = 1000.0\n");
+    let scene = dir.path().join("settling.toml");
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.path().join("out");
+    let mut child = mps()
+        .args(["run", scene.to_str().unwrap(), "--out"])
+        .arg(&out)
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the mps binary starts");
+    // The announcement comes after the signal handlers are installed.
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let mut first = String::new();
+    stderr.read_line(&mut first).unwrap();
+    assert!(first.contains("settling the layout"), "{first}");
+    std::thread::sleep(Duration::from_millis(300));
+    let kill = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(kill.success());
+    let mut rest = String::new();
+    std::io::Read::read_to_string(&mut stderr, &mut rest).unwrap();
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(4), "{rest}");
+    assert!(rest.contains("interrupted while settling"), "{rest}");
+    assert!(!rest.contains("resume with"), "{rest}");
+    assert!(!out.exists(), "nothing is written before t = 0");
+}

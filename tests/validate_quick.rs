@@ -130,9 +130,17 @@ fn validate_quick_writes_a_consistent_report_and_exit_status() {
 
 #[test]
 fn validate_refuses_bad_arguments_with_exit_code_2() {
+    // A report folder that cannot be written is refused before the runs
+    // (found only at the end, minutes later, it was an exit code 1).
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("a_file");
+    std::fs::write(&file, "").unwrap();
+    let file = file.to_str().unwrap();
     for args in [
         &["validate", "--threads", "0"][..],
+        &["validate", "--threads", "1025"][..],
         &["validate", "--fast"][..],
+        &["validate", "--quick", "--out", file][..],
     ] {
         let result = Command::new(env!("CARGO_BIN_EXE_mps"))
             .args(args)

@@ -521,6 +521,30 @@ fn read_output(root: &Table<'_>) -> Result<OutputSettings, SceneError> {
     Ok(output)
 }
 
+/// The first pair of a polygon's edges that cross each other (edge `k`
+/// from point `k` to the next), if any. Edges that only share a vertex do
+/// not count; the polygons of a scene have a few dozen points at most, so
+/// every pair is tried.
+fn crossing_edges(vertices: &[Vec2]) -> Option<(usize, usize)> {
+    let n = vertices.len();
+    let turn = |a: Vec2, b: Vec2, c: Vec2| (b - a).perp(&(c - a));
+    for i in 0..n {
+        let (p, q) = (vertices[i], vertices[(i + 1) % n]);
+        for j in i + 2..n {
+            if i == 0 && j == n - 1 {
+                continue;
+            }
+            let (r, s) = (vertices[j], vertices[(j + 1) % n]);
+            let crosses =
+                turn(p, q, r) * turn(p, q, s) < 0.0 && turn(r, s, p) * turn(r, s, q) < 0.0;
+            if crosses {
+                return Some((i, j));
+            }
+        }
+    }
+    None
+}
+
 /// Rejects a point outside the domain.
 fn check_inside(
     t: &Table<'_>,
@@ -656,7 +680,18 @@ fn read_region(t: &Table<'_>, domain: &Aabb) -> Result<Region, SceneError> {
                 return Err(t.src().error(
                     &points.span,
                     t.field("points"),
-                    "the polygon has zero area",
+                    "the polygon has zero area (its points are collinear, or its edges cross \
+                     so that its parts cancel)",
+                ));
+            }
+            if let Some((a, b)) = crossing_edges(&vertices) {
+                return Err(t.src().error(
+                    &points.span,
+                    t.field("points"),
+                    format!(
+                        "the polygon's edges {a} and {b} cross (edge k runs from point k to \
+                         the next): a region's outline must not cross itself"
+                    ),
                 ));
             }
             Shape::Polygon { points: vertices }

@@ -261,6 +261,27 @@ impl Solver {
         dt
     }
 
+    /// What sets [`Solver::next_time_step`], in words naming the scene's
+    /// fields (for the message of a step too short to run).
+    pub fn time_step_limit(&self) -> String {
+        let dt = self.next_time_step();
+        let u = self.max_speed();
+        if u > 0.0 && self.settings.courant * self.spacing / u <= dt {
+            return format!(
+                "the Courant condition on the fastest fluid particle, {u:.3e} m/s \
+                 (the fluid regions' velocity, solver.courant)"
+            );
+        }
+        if self.capillary_time_step().is_some_and(|c| c <= dt) {
+            return "the capillary limit of physics.surface_tension".into();
+        }
+        if dt < self.settings.dt_max {
+            return "the viscous limit, 0.2 l0^2 / nu (liquid.viscosity and density, or the gas's)"
+                .into();
+        }
+        "solver.dt_max".into()
+    }
+
     /// Brackbill et al. (1992): a capillary wave of the shortest resolved
     /// length must not cross a spacing in one step, `Δt ≤ √(ρ̄ l0³ / (2π σ))`
     /// with `ρ̄` the mean density of the two sides (gas, or none). `None`

@@ -487,6 +487,18 @@ impl SolverSettings {
             ));
         }
         positive("cg_tolerance", self.cg_tolerance)?;
+        if self.cg_tolerance >= 1.0 {
+            // A relative residual of 1 is met by the starting guess: the
+            // solve would return at once and leave the pressure as it was.
+            return Err((
+                "cg_tolerance",
+                format!(
+                    "must lie in (0, 1), got {}: a relative residual of 1 or more is met \
+                     before the first iteration",
+                    self.cg_tolerance
+                ),
+            ));
+        }
         if self.cg_max_iterations == 0 {
             return Err(("cg_max_iterations", "must be at least 1".into()));
         }

@@ -10,10 +10,28 @@ impl Solver {
     /// scene's `settle_time` if it has one. A settling that diverges is an
     /// error of that key.
     pub fn start(scene: &Scene) -> Result<Solver, SceneError> {
-        let mut solver = Solver::from_scene(scene)?;
+        Solver::from_scene(scene)?.settled(scene)
+    }
+
+    /// The solver of [`Solver::from_scene`] after the scene's settling (if
+    /// any): the second half of [`Solver::start`].
+    pub fn settled(mut self, scene: &Scene) -> Result<Solver, SceneError> {
+        self.settle_for(scene, &mut |_| true)?;
+        Ok(self)
+    }
+
+    /// Settles for the scene's `settle_time` (if any), calling `go_on`
+    /// after every step; returns `Ok(false)` if it returned false (the
+    /// settling is then unfinished and the solver not to be run).
+    pub fn settle_for(
+        &mut self,
+        scene: &Scene,
+        go_on: &mut dyn FnMut(&Solver) -> bool,
+    ) -> Result<bool, SceneError> {
+        let mut finished = true;
         if scene.settle.time > 0.0 {
-            solver
-                .settle(scene.settle.time, scene.settle.relaxation)
+            finished = self
+                .settle_while(scene.settle.time, scene.settle.relaxation, go_on)
                 .map_err(|e| {
                     let (line, column) = scene.settle.place;
                     SceneError {
@@ -29,7 +47,7 @@ impl Solver {
                     }
                 })?;
         }
-        Ok(solver)
+        Ok(finished)
     }
 
     /// Steps the fluid from t = −`duration` to 0 \[s\] with the moving walls
@@ -39,6 +57,19 @@ impl Solver {
     /// the last settling step stay, so the first output row already has the
     /// settled pressure.
     pub fn settle(&mut self, duration: f64, relaxation: f64) -> Result<(), SolverError> {
+        self.settle_while(duration, relaxation, &mut |_| true)
+            .map(|_| ())
+    }
+
+    /// [`Solver::settle`], calling `go_on` after every step and stopping
+    /// where it returns false (`Ok(false)`; the clock then still reads
+    /// before 0, so a stopped settling cannot pass for a finished one).
+    pub fn settle_while(
+        &mut self,
+        duration: f64,
+        relaxation: f64,
+        go_on: &mut dyn FnMut(&Solver) -> bool,
+    ) -> Result<bool, SolverError> {
         let walls = std::mem::take(&mut self.moving_walls);
         self.time = -duration;
         let mut damped_steps = || {
@@ -47,17 +78,22 @@ impl Solver {
                 let report = self.step_at_most(-self.time)?;
                 let keep = (1.0 - report.dt / relaxation).max(0.0);
                 self.update_fluid(|_, u, _| *u *= keep);
+                if !go_on(self) {
+                    return Ok(false);
+                }
             }
-            Ok(())
+            Ok(true)
         };
         let outcome = damped_steps();
         self.moving_walls = walls;
-        outcome?;
+        if !outcome? {
+            return Ok(false);
+        }
         self.update_fluid(|_, u, _| *u = Vec2::zeros());
         self.time = 0.0;
         self.step = 0;
         self.last_report = None;
         self.times = Default::default();
-        Ok(())
+        Ok(true)
     }
 }

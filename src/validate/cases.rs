@@ -188,7 +188,9 @@ pub const CASES: [Case; 7] = [
                 tolerance 1e-4 changes which spacings survive, and so did the multigrid \
                 preconditioner, where the divergence began as the gas around a water particle \
                 that had strayed into the pocket turned reacting at once and took 14-21 kPa \
-                against the pocket's 1.1 kPa (README, Two-phase model and Numerical choices).",
+                against the pocket's 1.1 kPa; at 5.56 and 4.17 mm (IC(0)) seven or eight gas \
+                particles of the rim, pushed into the water's top layer, turn reacting in one \
+                step and one takes 21-31 kPa (README, Two-phase model and Numerical choices).",
         full: Plan {
             spacings: &[1.0 / 180.0, 0.005, 1.0 / 240.0],
             variant_spacings: 3,

@@ -5,6 +5,11 @@ use super::reader::Table;
 use crate::profiles::ProfileSpec;
 use crate::scene::Aabb;
 
+/// Most elevation bins a profile may have: its table holds every bin from
+/// the domain's bottom to its top, so a bin far finer than the spacing
+/// would ask for more memory than the machine has, and leave the bins empty.
+const MAX_BINS: usize = 1_000_000;
+
 pub(super) fn read_profile(
     t: &Table<'_>,
     spacing: f64,
@@ -83,11 +88,28 @@ pub(super) fn read_profile(
             None => Ok(spacing),
         }
     };
+    let bin = length("bin")?;
+    let height = domain.max.y - domain.min.y;
+    if height / bin > MAX_BINS as f64 {
+        // Only a given bin can be this fine: the default, one spacing, is
+        // held to at most a million by the domain's own bound.
+        let span = t.f64("bin")?.map_or(name.span.clone(), |v| v.span);
+        return Err(src.error(
+            &span,
+            t.field("bin"),
+            format!(
+                "a bin of {bin:e} m cuts the domain's height of {height} m into {:.3e} bins; \
+                 at most {MAX_BINS} (a bin of at least {:.3e} m)",
+                height / bin,
+                height / MAX_BINS as f64
+            ),
+        ));
+    }
     Ok(ProfileSpec {
         name: name.value.to_string(),
         x: x.value,
         times: times.value.iter().map(|w| w.value).collect(),
         half_width: length("half_width")?,
-        bin: length("bin")?,
+        bin,
     })
 }

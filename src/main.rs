@@ -193,6 +193,9 @@ fn main() -> ExitCode {
                 },
                 overwrite: force,
             };
+            if options.until.is_finite() && options.until > 0.0 {
+                warn_profiles_after(&scene, options.until);
+            }
             let scene = Box::new(scene);
             run(
                 Job::Fresh { scene, options },
@@ -214,13 +217,34 @@ fn say(message: &str) {
     let _ = writeln!(std::io::stderr(), "{message}");
 }
 
-/// The settling runs before the first step and shows no progress of its own.
+/// The settling runs before the first step; its progress reads t < 0.
 fn announce_settling(scene: &Scene) {
     if scene.settle.time > 0.0 {
         say(&format!(
             "mps: settling the layout for {} s before t = 0 (particles.settle_time)",
             scene.settle.time
         ));
+    }
+}
+
+/// Says which profile times the run will not reach (they are valid in the
+/// scene, since `--until` may run past its end time, but give no file).
+fn warn_profiles_after(scene: &Scene, until: f64) {
+    for profile in &scene.profiles {
+        let late: Vec<String> = profile
+            .times
+            .iter()
+            .filter(|&&t| t > until)
+            .map(|t| format!("{t} s"))
+            .collect();
+        if !late.is_empty() {
+            say(&format!(
+                "mps: warning: profile {}: {} after the run's end, {until} s; no file for {}",
+                profile.name,
+                late.join(", "),
+                if late.len() == 1 { "it" } else { "them" }
+            ));
+        }
     }
 }
 
@@ -363,8 +387,9 @@ fn run(job: Job, checkpoint_every: Option<f64>, threads: Option<usize>) -> ExitC
         if bar.is_none() && last_line.elapsed() >= PROGRESS_LINE_EVERY {
             last_line = std::time::Instant::now();
             let of = until.map_or(String::new(), |end| format!(" of {end} s"));
+            let settling = if s.time < 0.0 { " (settling)" } else { "" };
             say(&format!(
-                "mps: t = {:.4} s{of}, step {}, {:.0} s wall",
+                "mps: t = {:.4} s{of}{settling}, step {}, {:.0} s wall",
                 s.time,
                 s.step,
                 started.elapsed().as_secs_f64()
@@ -448,6 +473,8 @@ fn explore(args: ExploreArgs) -> ExitCode {
             }
         }
     };
+    // Before the terminal check, so that it is reported even without one;
+    // the layout is cheap to build twice (40 ms for the breaking wave).
     if restored.is_none() {
         let first = Solver::from_scene(&scene)
             .map_err(RunError::from)

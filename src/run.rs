@@ -391,6 +391,28 @@ fn remove_frames_from(frames: &Path, first: u64) -> Result<(), RunError> {
 
 /// Makes `out` and `out/frames`, refusing to mix with an earlier run's files.
 pub fn prepare_output(out: &Path, overwrite: bool) -> Result<(), RunError> {
+    for path in earlier_output(out, overwrite)? {
+        let removed = if path.is_dir() {
+            std::fs::remove_dir_all(&path)
+        } else {
+            std::fs::remove_file(&path)
+        };
+        removed.map_err(io_error(&path))?;
+    }
+    let frames = out.join("frames");
+    std::fs::create_dir_all(&frames).map_err(io_error(&frames))
+}
+
+/// The files of an earlier run in `out`, to be replaced (with `overwrite`),
+/// or the refusal to mix with them: checked before a run settles, which
+/// can take minutes, and again when its output is made.
+fn earlier_output(out: &Path, overwrite: bool) -> Result<Vec<PathBuf>, RunError> {
+    if out.exists() && !out.is_dir() {
+        return Err(RunError::Options(format!(
+            "--out {} is a file, not a folder",
+            out.display()
+        )));
+    }
     let earlier = [
         "diagnostics.csv",
         "run.pvd",
@@ -402,28 +424,19 @@ pub fn prepare_output(out: &Path, overwrite: bool) -> Result<(), RunError> {
     .map(|f| out.join(f))
     .filter(|p| p.exists())
     .collect::<Vec<_>>();
-    if !earlier.is_empty() {
-        if !overwrite {
-            return Err(RunError::Options(format!(
-                "{} already holds the output of a run ({}); choose another --out or pass --force to replace it",
-                out.display(),
-                earlier[0].display()
-            )));
-        }
-        for path in earlier {
-            let removed = if path.is_dir() {
-                std::fs::remove_dir_all(&path)
-            } else {
-                std::fs::remove_file(&path)
-            };
-            removed.map_err(io_error(&path))?;
-        }
+    if !earlier.is_empty() && !overwrite {
+        return Err(RunError::Options(format!(
+            "{} already holds the output of a run ({}); choose another --out or pass --force to replace it",
+            out.display(),
+            earlier[0].display()
+        )));
     }
-    let frames = out.join("frames");
-    std::fs::create_dir_all(&frames).map_err(io_error(&frames))
+    Ok(earlier)
 }
 
-/// Runs `scene` headless. `progress` is called after every step.
+/// Runs `scene` headless. `progress` is called after every step, the
+/// settling's before t = 0 too (negative times, with the step count
+/// starting again at 0 when the clock does).
 pub fn run(
     scene: &Scene,
     options: &RunOptions,
@@ -473,12 +486,7 @@ pub fn run_checkpointed(
             options.until, scene.solver.dt_min
         )));
     }
-    if options.out.exists() && !options.out.is_dir() {
-        return Err(RunError::Options(format!(
-            "--out {} is a file, not a folder",
-            options.out.display()
-        )));
-    }
+    earlier_output(&options.out, options.overwrite)?;
     let solver = Solver::from_scene(scene)?;
     first_step_fits(scene, &solver)?;
     let mut solver = solver;
@@ -663,8 +671,8 @@ fn reached(at: f64, time: f64) -> bool {
 /// recomputed).
 ///
 /// An interval far shorter than the step (down to below the clock's
-/// resolution, where adding it would not move the mark at all) jumps the
-/// mark to the step in one multiplication, so a row, frame or checkpoint is
+/// resolution, where adding it would not move the mark at all) puts the
+/// mark just past the step at once, so a row, frame or checkpoint is
 /// written at every step instead of the loop never ending; no interval a
 /// run can honour is that short, so its marks are unchanged.
 fn advance(at: &mut f64, every: f64, time: f64) {

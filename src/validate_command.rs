@@ -31,8 +31,6 @@ fn progress_line(r: &RunRecord) -> String {
     )
 }
 
-/// Exit code 0 when every baseline run is within its bound, 1 otherwise
-/// (or when the report cannot be written).
 /// Creates `out` if needed and checks that a file can be written into it.
 fn writable_folder(out: &Path) -> Result<(), String> {
     if out.exists() && !out.is_dir() {
@@ -45,6 +43,8 @@ fn writable_folder(out: &Path) -> Result<(), String> {
     Ok(())
 }
 
+/// Exit code 0 when every baseline run is within its bound, 1 otherwise
+/// (or when the report cannot be written), 2 when `out` cannot take it.
 pub fn run(quick: bool, out: &Path, threads: Option<usize>) -> ExitCode {
     let mode = if quick { Mode::Quick } else { Mode::Full };
     // The report is written at the end, after minutes of runs: a folder it

@@ -80,7 +80,7 @@ fn subcommands_still_parse() {
 }
 
 #[test]
-fn a_scene_too_fast_to_step_is_reported_before_the_terminal_is_touched() {
+fn a_scene_whose_first_step_is_below_dt_min_is_reported_before_the_terminal_is_touched() {
     let dir = tempfile::tempdir().unwrap();
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(root.join("cases/still_water.toml")).unwrap();

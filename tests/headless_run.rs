@@ -313,3 +313,29 @@ fn options_it_cannot_honour_are_refused_before_anything_is_written() {
     let stderr = String::from_utf8_lossy(&check.stderr);
     assert!(stderr.contains("shorter than solver.dt_min"), "{stderr}");
 }
+
+#[test]
+fn a_profile_time_after_the_run_is_named_in_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("cases/still_water.toml").unwrap()
+        + "\n[[profile]]\nname = \"mid\"\nx = 0.15\ntimes = [0.0, 5.0]\n";
+    let scene = dir.path().join("late.toml");
+    std::fs::write(&scene, text).unwrap();
+    let out = dir.path().join("out");
+    let result = mps(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--until",
+        "0.01",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert!(result.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("warning: profile mid: 5 s after the run's end, 0.01 s"),
+        "{stderr}"
+    );
+    let files = std::fs::read_dir(out.join("profiles")).unwrap().count();
+    assert_eq!(files, 1, "the profile at 0 s only");
+}

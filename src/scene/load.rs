@@ -987,6 +987,17 @@ max = [1.0, 1.0]
     }
 
     #[test]
+    fn a_negative_count_is_asked_for_as_a_whole_number() {
+        let e = err(&format!("{BASE}\n[solver]\ncg_max_iterations = -5\n"));
+        assert_eq!(e.field, "solver.cg_max_iterations");
+        assert!(
+            e.message.contains("expected a whole number, 0 or more")
+                && !e.message.contains("usize"),
+            "{e}"
+        );
+    }
+
+    #[test]
     fn positions_point_at_the_value() {
         let e = err(&BASE.replace("spacing = 0.05", "spacing = -0.05"));
         assert_eq!(

@@ -493,8 +493,8 @@ impl SolverSettings {
             return Err((
                 "cg_tolerance",
                 format!(
-                    "must lie in (0, 1), got {}: a relative residual of 1 or more is met \
-                     before the first iteration",
+                    "must lie in (0, 1), got {}: at 1 or more a zero pressure already meets \
+                     it, and the solve may stop before its first iteration",
                     self.cg_tolerance
                 ),
             ));

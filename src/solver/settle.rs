@@ -78,7 +78,8 @@ impl Solver {
                 let report = self.step_at_most(-self.time)?;
                 let keep = (1.0 - report.dt / relaxation).max(0.0);
                 self.update_fluid(|_, u, _| *u *= keep);
-                if !go_on(self) {
+                // After the last step the settling is done, whatever go_on says.
+                if self.time < -1e-9 * duration && !go_on(self) {
                     return Ok(false);
                 }
             }

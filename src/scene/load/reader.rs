@@ -438,7 +438,7 @@ impl<'a> Table<'a> {
                             || vs.start == span.start
                     })
                     .map_or_else(|| path.to_string(), |(k, _)| t.field(k.get_ref()));
-                Err(self.src.error(&span, field, e.message().to_string()))
+                Err(self.src.error(&span, field, plain_types(e.message())))
             }
         }
     }
@@ -450,4 +450,17 @@ impl<'a> Table<'a> {
             .or_else(|| self.key_span(key))
             .unwrap_or_else(|| self.span.clone())
     }
+}
+
+/// Serde names the Rust type it wanted (`expected usize`); a scene's author
+/// wants to know what number to write.
+fn plain_types(message: &str) -> String {
+    ["usize", "u64", "u32", "u16", "u8"]
+        .iter()
+        .fold(message.to_string(), |m, ty| {
+            m.replace(
+                &format!("expected {ty}"),
+                "expected a whole number, 0 or more",
+            )
+        })
 }

@@ -95,6 +95,7 @@ fn every_error_kind_has_a_fixture() {
         "solver_cg_tolerance",
         "profile_bin",
         "polygon_crossing",
+        "wall_motion_short_file",
     ] {
         assert!(
             names.contains(&format!("{kind}.toml")),

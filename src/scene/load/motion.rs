@@ -103,7 +103,19 @@ pub(super) fn read_motion(t: &Table<'_>, g: f64) -> Result<Option<WallMotion>, S
                     format!("cannot read the motion file {}: {e}", file.display()),
                 )
             })?;
-            read_series(&text, &file, &m.field("path"))?
+            read_series(&text, &file, &m.field("path")).map_err(|e| {
+                // What the file lacks has no line of its own there: point
+                // at the scene's `path` instead, naming the file.
+                if e.line == 0 {
+                    src.error(
+                        &path.span,
+                        m.field("path"),
+                        format!("{}: {}", file.display(), e.message),
+                    )
+                } else {
+                    e
+                }
+            })?
         }
     };
     Ok(Some(WallMotion { law, direction }))
@@ -159,6 +171,7 @@ fn read_series(text: &str, file: &Path, field: &str) -> Result<MotionLaw, SceneE
         displacement.push(d);
     }
     if time.len() < 2 {
+        // Line 0: the caller points at the scene's key instead.
         return Err(error(
             0,
             format!("a motion file needs at least 2 rows, found {}", time.len()),

@@ -487,9 +487,8 @@ pub fn run_checkpointed(
         )));
     }
     earlier_output(&options.out, options.overwrite)?;
-    let solver = Solver::from_scene(scene)?;
+    let mut solver = Solver::from_scene(scene)?;
     first_step_fits(scene, &solver)?;
-    let mut solver = solver;
     let stop = checkpointing.stop.as_deref();
     let stopped = || stop.is_some_and(|s| s.load(Ordering::Relaxed));
     let settled = solver.settle_for(scene, &mut |s| {

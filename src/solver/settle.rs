@@ -10,14 +10,9 @@ impl Solver {
     /// scene's `settle_time` if it has one. A settling that diverges is an
     /// error of that key.
     pub fn start(scene: &Scene) -> Result<Solver, SceneError> {
-        Solver::from_scene(scene)?.settled(scene)
-    }
-
-    /// The solver of [`Solver::from_scene`] after the scene's settling (if
-    /// any): the second half of [`Solver::start`].
-    pub fn settled(mut self, scene: &Scene) -> Result<Solver, SceneError> {
-        self.settle_for(scene, &mut |_| true)?;
-        Ok(self)
+        let mut solver = Solver::from_scene(scene)?;
+        solver.settle_for(scene, &mut |_| true)?;
+        Ok(solver)
     }
 
     /// Settles for the scene's `settle_time` (if any), calling `go_on`
@@ -55,15 +50,10 @@ impl Solver {
     /// `1 − Δt / relaxation` after each step (`relaxation` \[s\]), then starts
     /// the clock at rest: t = 0, step 0, zero velocities. The pressures of
     /// the last settling step stay, so the first output row already has the
-    /// settled pressure.
-    pub fn settle(&mut self, duration: f64, relaxation: f64) -> Result<(), SolverError> {
-        self.settle_while(duration, relaxation, &mut |_| true)
-            .map(|_| ())
-    }
-
-    /// [`Solver::settle`], calling `go_on` after every step and stopping
-    /// where it returns false (`Ok(false)`; the clock then still reads
-    /// before 0, so a stopped settling cannot pass for a finished one).
+    /// settled pressure. `go_on` is called after every step but the last;
+    /// where it returns false the settling stops (`Ok(false)`; the clock
+    /// then still reads before 0, so a stopped settling cannot pass for a
+    /// finished one).
     pub fn settle_while(
         &mut self,
         duration: f64,

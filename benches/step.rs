@@ -29,6 +29,9 @@
 //! host's placement of the cores, and the ratio with it, so the rounds are
 //! reported by that state too.
 //!
+//! The scene `scene/breaking_wave` times the seed's own scene
+//! (`cases/breaking_wave.toml`) the same way, on two threads.
+//!
 //! A last group, `order`, times the two-phase 3·10^4 case in four particle
 //! orders (see [`particle_order`]), and the two-phase 10^4 case from a mixed
 //! state at t = 0.3 s without and with renumbering ([`mixed_flow_order`]).
@@ -199,8 +202,28 @@ fn step(c: &mut Criterion) {
             }
         }
     }
+    breaking_wave(&mut group, &two);
     particle_order(&mut group, &two);
     group.finish();
+}
+
+/// The seed's scene itself, `cases/breaking_wave.toml` (about 24,000
+/// particles of all kinds, water and air), from its first steps (no
+/// settling) on two threads: what a step of the main job costs, by pass.
+fn breaking_wave(
+    group: &mut criterion::BenchmarkGroup<criterion::measurement::WallTime>,
+    two: &rayon::ThreadPool,
+) {
+    let case = "scene/breaking_wave";
+    if !wanted(case) {
+        return;
+    }
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/breaking_wave.toml");
+    let scene = Scene::load(&path).expect("the breaking wave's scene");
+    let mut solver = Solver::from_scene(&scene).expect("bench solver");
+    warm_up(two, &mut solver);
+    println!("{case}: {} particles", solver.particles.len());
+    time_steps(group, case, two, &mut solver);
 }
 
 const PRECONDITIONERS: [(&str, Preconditioner); 2] = [

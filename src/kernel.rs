@@ -17,6 +17,34 @@ pub fn weight(r: f64, re: f64) -> f64 {
     if r > 0.0 && r < re { re / r - 1.0 } else { 0.0 }
 }
 
+/// The squared distance from which [`weight`] is 0: `weight(r2.sqrt(), re)`
+/// is non-zero exactly for `0 < r2 < weight_end_r2(re)`, so that a loop can
+/// pass over a pair without weight before taking its square root (and, where
+/// it needs only to know that the weight is not 0, without the division).
+/// Exact, and not `re²`: for the last few `r` below `re`, `re / r` rounds
+/// to 1 and the weight there is 0. (0 for a radius with no weight at all:
+/// not positive, or NaN.)
+pub fn weight_end_r2(re: f64) -> f64 {
+    // Along positive floats the bit pattern orders as the value does, and
+    // the root and the division are monotonic, so `no_weight` turns from
+    // false to true once between the smallest float and infinity (where
+    // it is true); bisect on the bits for where.
+    let no_weight = |bits: u64| weight(f64::from_bits(bits).sqrt(), re) == 0.0;
+    let (mut lo, mut hi) = (1u64, f64::INFINITY.to_bits());
+    if no_weight(lo) {
+        return 0.0;
+    }
+    while hi - lo > 1 {
+        let mid = lo + (hi - lo) / 2;
+        if no_weight(mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    f64::from_bits(hi)
+}
+
 /// The pair factor `w(r) / r²` of the pressure gradient for a pair at
 /// squared distance `r2` \[m²\], with `r` taken no shorter than `min_r` \[m\]
 /// (the caller multiplies by `r_ij` and the pressure difference, so a
@@ -48,16 +76,18 @@ pub fn bounded_weight(r: f64, re: f64, min_r: f64) -> f64 {
 
 /// Number density `Σ_j w(|r_ij|)` and neighbour count of particle `i` over
 /// the neighbours `j` in `neighbours` for which `include(j)` holds, each
-/// pair taken no closer than `min_r` \[m\] ([`bounded_weight`]; 0: none).
+/// pair taken no closer than `min_r` \[m\] ([`bounded_weight`]; 0: none),
+/// with the radius of `kernel`.
 #[inline]
 pub fn density_and_count(
     positions: &[crate::particles::Vec2],
     neighbours: &[u32],
     i: usize,
-    re: f64,
+    kernel: &LatticeSums,
     min_r: f64,
     include: impl Fn(usize) -> bool,
 ) -> (f64, u32) {
+    let (re, end_r2) = (kernel.re, kernel.end_r2);
     let ri = positions[i];
     let (mut sum, mut count) = (0.0, 0);
     for &j in neighbours {
@@ -65,7 +95,13 @@ pub fn density_and_count(
         if !include(j) {
             continue;
         }
-        let w = bounded_weight((positions[j] - ri).norm(), re, min_r);
+        // No weight from here out, bounded or not: the bound only takes a
+        // pair farther out, where there is no weight either.
+        let r2 = (positions[j] - ri).norm_squared();
+        if !(r2 > 0.0 && r2 < end_r2) {
+            continue;
+        }
+        let w = bounded_weight(r2.sqrt(), re, min_r);
         if w > 0.0 {
             sum += w;
             count += 1;
@@ -85,6 +121,9 @@ pub struct LatticeSums {
     pub count0: usize,
     /// `λ = Σ w r² / Σ w` \[m²\].
     pub lambda: f64,
+    /// [`weight_end_r2`] of `re` \[m²\]: the weight is non-zero exactly
+    /// for `0 < r² < end_r2`.
+    pub end_r2: f64,
 }
 
 impl LatticeSums {
@@ -111,6 +150,7 @@ impl LatticeSums {
             n0,
             count0,
             lambda: wr2 / n0,
+            end_r2: weight_end_r2(re),
         }
     }
 
@@ -153,6 +193,58 @@ mod tests {
         assert_eq!(weight(1.0, 1.0), 0.0);
         assert_eq!(weight(2.0, 1.0), 0.0);
         assert!((weight(0.5, 1.0) - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn weight_end_r2_is_where_the_weight_ends_to_the_last_bit() {
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut uniform = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for re in [2.1 * 0.002, 4.0 * 0.002, 4.6 * 0.0024, 2.1, 3.3e-5, 7.0] {
+            let end = weight_end_r2(re);
+            let has_weight = |r2: f64| weight(r2.sqrt(), re) != 0.0;
+            assert!(has_weight(f64::from_bits(end.to_bits() - 1)), "re = {re}");
+            assert!(!has_weight(end), "re = {re}");
+            // Every float within 300 steps of the end and of re², and
+            // random distances inside and just outside the radius.
+            let sweep = |centre: f64| {
+                let bits = centre.to_bits();
+                (bits - 300..bits + 300).map(f64::from_bits)
+            };
+            let random: Vec<f64> = (0..20_000)
+                .map(|k| {
+                    re * re
+                        * if k % 2 == 0 {
+                            1.2 * uniform()
+                        } else {
+                            0.999 + 0.002 * uniform()
+                        }
+                })
+                .collect();
+            for r2 in sweep(end)
+                .chain(sweep(re * re))
+                .chain(random)
+                .chain([0.0, -0.0, f64::NAN])
+            {
+                assert_eq!(
+                    has_weight(r2),
+                    r2 > 0.0 && r2 < end,
+                    "re = {re}, r2 = {r2:e}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_radius_without_weight_ends_it_at_zero() {
+        for re in [0.0, -1.0, f64::NAN] {
+            assert_eq!(weight_end_r2(re), 0.0);
+        }
+        assert_eq!(weight_end_r2(f64::INFINITY), f64::INFINITY);
     }
 
     #[test]

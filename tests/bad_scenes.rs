@@ -96,6 +96,7 @@ fn every_error_kind_has_a_fixture() {
         "profile_bin",
         "polygon_crossing",
         "wall_motion_short_file",
+        "wall_layers",
     ] {
         assert!(
             names.contains(&format!("{kind}.toml")),

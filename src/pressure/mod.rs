@@ -140,6 +140,7 @@ impl PressureSystem {
             SourceTerm::Mixed => -density / dt * kernels.density.gradient_coefficient(),
         };
         let re_density = kernels.density.re;
+        let end_r2 = lap.end_r2;
         let velocity = &particles.velocity;
         let (role, dirichlet) = (&self.role, &self.dirichlet);
 
@@ -159,12 +160,14 @@ impl PressureSystem {
                 for &j in neighbours.of(i) {
                     let j = j as usize;
                     let d = pos[j] - pos[i];
-                    let r = d.norm();
-                    let w = weight(r, re);
-                    if w == 0.0 {
+                    let r2 = d.norm_squared();
+                    // A pair without weight has no entry; an unknown
+                    // neighbour needs only to be counted here.
+                    if !(r2 > 0.0 && r2 < end_r2) {
                         continue;
                     }
                     if divergence_scale != 0.0 && role[j] != PressureRole::Excluded {
+                        let r = r2.sqrt();
                         let wd = weight(r, re_density);
                         if wd > 0.0 {
                             divergence += (velocity[j] - velocity[i]).dot(&d) * wd / (r * r);
@@ -172,7 +175,7 @@ impl PressureSystem {
                     }
                     match role[j] {
                         PressureRole::Unknown => entries += 1,
-                        PressureRole::Surface => rhs += a * w * dirichlet[j],
+                        PressureRole::Surface => rhs += a * weight(r2.sqrt(), re) * dirichlet[j],
                         PressureRole::Excluded => {}
                     }
                 }
@@ -197,10 +200,11 @@ impl PressureSystem {
                 if role[j] == PressureRole::Excluded {
                     continue;
                 }
-                let w = weight((pos[j] - pos[i]).norm(), re);
-                if w == 0.0 {
+                let r2 = (pos[j] - pos[i]).norm_squared();
+                if !(r2 > 0.0 && r2 < end_r2) {
                     continue;
                 }
+                let w = weight(r2.sqrt(), re);
                 diagonal += a * w;
                 if role[j] == PressureRole::Unknown {
                     cols[k] = row_of[j];

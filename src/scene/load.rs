@@ -106,6 +106,9 @@ struct WallPlaces {
     points: Vec<Span>,
     /// The `motion` table, or the wall's header without one.
     motion: Span,
+    /// The `layers` and `dummy_layers` keys, or the wall's header without.
+    layers: Span,
+    dummy_layers: Span,
 }
 
 /// Whether a probe or profile name can name a CSV column or a file:
@@ -287,7 +290,33 @@ fn read_scene(root: &Table<'_>) -> Result<Scene, SceneError> {
         profiles,
     };
 
-    // Checks on the whole scene, before anything is allocated: the count.
+    // Checks on the whole scene, before anything is allocated: walls too
+    // thick for the domain (which would otherwise be reported as a count
+    // on the spacing), then the count.
+    let extent = (scene.domain.max - scene.domain.min).max();
+    for (k, (wall, places)) in scene.walls.iter().zip(&wall_places).enumerate() {
+        let thickness = (wall.layers as f64 + wall.dummy_layers as f64) * scene.spacing;
+        if thickness > extent {
+            let (field, span) = if wall.dummy_layers > wall.layers {
+                ("dummy_layers", &places.dummy_layers)
+            } else {
+                ("layers", &places.layers)
+            };
+            return Err(src.error(
+                span,
+                format!("wall[{k}].{field}"),
+                format!(
+                    "the wall's {} layers and {} dummy layers are {} m thick (at spacing {} m), \
+                     more than the domain's size ({} m); use fewer layers",
+                    wall.layers,
+                    wall.dummy_layers,
+                    num(thickness),
+                    num(scene.spacing),
+                    num(extent)
+                ),
+            ));
+        }
+    }
     geometry::check_estimate(&scene)
         .map_err(|p| src.error(&spacing.span, p.field(), p.message(scene.spacing)))?;
     // Every wall and dummy particle inside the domain, and a moving wall's
@@ -740,6 +769,8 @@ fn read_wall(t: &Table<'_>, g: f64) -> Result<(Wall, WallPlaces), SceneError> {
         max: t.span().clone(),
         points: Vec::new(),
         motion: t.place("motion"),
+        layers: t.place("layers"),
+        dummy_layers: t.place("dummy_layers"),
     };
     let geometry = if kind == "tank" {
         let (min, max) = read_box(

@@ -33,7 +33,7 @@ pub(super) fn number_density(s: &mut Solver) {
         return;
     }
     let p = &s.particles;
-    let re = s.kernels.density.re;
+    let kernel = &s.kernels.density;
     let neighbours = &s.neighbours;
     // Without a gas phase there is no gas to leave out.
     let counts = |j: usize| p.kind[j] != Kind::Gas;
@@ -45,7 +45,7 @@ pub(super) fn number_density(s: &mut Solver) {
             (*n, *count) = if p.kind[i] == Kind::Dummy {
                 (0.0, 0)
             } else {
-                density_and_count(&p.position, neighbours.near(i), i, re, min_r, counts)
+                density_and_count(&p.position, neighbours.near(i), i, kernel, min_r, counts)
             };
         });
 }

@@ -23,6 +23,7 @@ pub(super) fn apply(s: &mut Solver, dt: f64) {
     };
     let lap = s.kernels.laplacian;
     let laplacian = lap.laplacian_coefficient();
+    let end_r2 = lap.end_r2;
     let gravity = s.gravity;
     let neighbours = &s.neighbours;
     // Reacting gas moving with the liquid stage has liquid inertia and gas
@@ -53,9 +54,9 @@ pub(super) fn apply(s: &mut Solver, dt: f64) {
                 let (ri, ui) = (p.position[i], p.velocity[i]);
                 for &j in neighbours.of(i) {
                     let j = j as usize;
-                    let w = crate::kernel::weight((p.position[j] - ri).norm(), lap.re);
-                    if w > 0.0 {
-                        viscous += (p.velocity[j] - ui) * w;
+                    let r2 = (p.position[j] - ri).norm_squared();
+                    if r2 > 0.0 && r2 < end_r2 {
+                        viscous += (p.velocity[j] - ui) * crate::kernel::weight(r2.sqrt(), lap.re);
                     }
                 }
             }

@@ -31,6 +31,7 @@ pub(super) fn is_on(s: &Solver) -> bool {
 pub(super) fn apply(s: &mut Solver) {
     let p = &s.particles;
     let re = s.kernels.density.re;
+    let end_r2 = s.kernels.density.end_r2;
     let n0 = s.kernels.density.n0;
     let liquid_scale = s.settings.velocity_smoothing / n0;
     let gas_scale = s.settings.gas_velocity_smoothing / n0;
@@ -50,9 +51,9 @@ pub(super) fn apply(s: &mut Solver) {
         for &j in neighbours.near(i) {
             let j = j as usize;
             if p.kind[j] == phase {
-                let w = weight((p.position[j] - ri).norm(), re);
-                if w > 0.0 {
-                    *du += (p.velocity[j] - ui) * w;
+                let r2 = (p.position[j] - ri).norm_squared();
+                if r2 > 0.0 && r2 < end_r2 {
+                    *du += (p.velocity[j] - ui) * weight(r2.sqrt(), re);
                 }
             }
         }

@@ -145,7 +145,8 @@ fn estimate(s: &Solver, out: &mut Scratch) {
             if p.kind[i] != Kind::Liquid {
                 return;
             }
-            let (n, count) = density_and_count(&p.position, neighbours.near(i), i, re, 0.0, counts);
+            let (n, count) =
+                density_and_count(&p.position, neighbours.near(i), i, lattice, 0.0, counts);
             if !settings.on_free_surface(n, count, lattice) {
                 return;
             }

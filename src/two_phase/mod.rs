@@ -214,6 +214,7 @@ impl GasPhase {
         // The liquid stage's weight of a pair closer than the bound (the
         // seed's `w` for every other pair, so nothing is computed twice).
         let w_at_bound = weight(liquid_min_r, re);
+        let end_r2 = kernels.density.end_r2;
         let reacting = &self.reacting;
         liquid
             .par_iter_mut()
@@ -228,20 +229,25 @@ impl GasPhase {
                     return;
                 }
                 let ri = pos[i];
-                let may_be_near = matches!(kind[i], Kind::Liquid | Kind::Wall);
-                for &j in neighbours.of(i) {
+                if matches!(kind[i], Kind::Liquid | Kind::Wall) {
+                    *near = neighbours.of(i).iter().any(|&j| {
+                        let j = j as usize;
+                        kind[j] == Kind::Gas && (pos[j] - ri).norm_squared() < re_lap * re_lap
+                    });
+                }
+                // The sums need only the near list (the density radius),
+                // which keeps the full list's order: the same terms, added
+                // in the same order, without a square root for every pair
+                // out to the Laplacian radius.
+                for &j in neighbours.near(i) {
                     let j = j as usize;
-                    let d2 = (pos[j] - ri).norm_squared();
-                    let is_gas = kind[j] == Kind::Gas;
-                    if may_be_near && is_gas && d2 < re_lap * re_lap {
-                        *near = true;
-                    }
-                    let r = d2.sqrt();
-                    let w = weight(r, re);
-                    if w > 0.0 {
+                    let r2 = (pos[j] - ri).norm_squared();
+                    if r2 > 0.0 && r2 < end_r2 {
+                        let r = r2.sqrt();
+                        let w = weight(r, re);
                         *n_gas += w;
                         *c_gas += 1;
-                        if !is_gas || reacting[j] {
+                        if kind[j] != Kind::Gas || reacting[j] {
                             *n_liquid += if r < liquid_min_r { w_at_bound } else { w };
                             *c_liquid += 1;
                         }
@@ -328,6 +334,7 @@ impl GasPhase {
     ) {
         let (kind, pos) = (&particles.kind, &particles.position);
         let re = kernels.density.re;
+        let end_r2 = kernels.density.end_r2;
         let scale = -dt / self.settings.density * kernels.density.gradient_coefficient();
         let (role, p) = (&self.system.role, &self.pressure);
         let reacting = &self.reacting;
@@ -354,9 +361,8 @@ impl GasPhase {
                 }
                 let d = pos[j] - ri;
                 let r2 = d.norm_squared();
-                let w = weight(r2.sqrt(), re);
-                if w > 0.0 {
-                    gradient += d * ((p[j] - floor) * w / r2);
+                if r2 > 0.0 && r2 < end_r2 {
+                    gradient += d * ((p[j] - floor) * weight(r2.sqrt(), re) / r2);
                 }
             }
             match reacting_inertia {
@@ -600,7 +606,7 @@ mod tests {
         }
         let kernels = Kernels::new(l0, 2.1, 4.0);
         let mut neighbours = NeighbourList::new();
-        neighbours.build(&particles.position, 4.6 * l0);
+        neighbours.build_with_near(&particles.position, 4.6 * l0, 2.7 * l0);
         let n = particles.len();
         let mut gas = GasPhase::new(GasSettings::default(), n, &kernels, l0);
         for i in 200..220 {
@@ -617,14 +623,14 @@ mod tests {
             &mut liquid,
             &mut count,
         );
-        let (kind, pos, re) = (&particles.kind, &particles.position, kernels.density.re);
+        let (kind, pos) = (&particles.kind, &particles.position);
         let re_lap = kernels.laplacian.re;
         let mut near_count = 0;
         for i in 0..n {
             let counted = |j: usize| kind[j] != Kind::Gas || gas.reacting[j];
             let expected = match kind[i] {
                 Kind::Dummy => (0.0, 0),
-                _ => density_and_count(pos, neighbours.of(i), i, re, min_r, counted),
+                _ => density_and_count(pos, neighbours.of(i), i, &kernels.density, min_r, counted),
             };
             assert_eq!(
                 (liquid[i].to_bits(), count[i]),
@@ -637,7 +643,7 @@ mod tests {
                 });
             near_count += usize::from(near);
             let expected = if kind[i] == Kind::Gas || near {
-                density_and_count(pos, neighbours.of(i), i, re, 0.0, |_| true)
+                density_and_count(pos, neighbours.of(i), i, &kernels.density, 0.0, |_| true)
             } else {
                 (0.0, 0)
             };
@@ -653,7 +659,8 @@ mod tests {
             .filter(|&i| kind[i] != Kind::Dummy)
             .filter(|&i| {
                 let counted = |j: usize| kind[j] != Kind::Gas || gas.reacting[j];
-                liquid[i] != density_and_count(pos, neighbours.of(i), i, re, 0.0, counted).0
+                liquid[i]
+                    != density_and_count(pos, neighbours.of(i), i, &kernels.density, 0.0, counted).0
             })
             .count();
         assert!(bounded > 0, "some pairs are closer than the bound");

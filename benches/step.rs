@@ -209,7 +209,8 @@ fn step(c: &mut Criterion) {
 
 /// The seed's scene itself, `cases/breaking_wave.toml` (about 24,000
 /// particles of all kinds, water and air), from its first steps (no
-/// settling) on two threads: what a step of the main job costs, by pass.
+/// settling) on two threads: what a step of the main job costs, by pass,
+/// in its first steps (the paddle starting, before any breaking).
 fn breaking_wave(
     group: &mut criterion::BenchmarkGroup<criterion::measurement::WallTime>,
     two: &rayon::ThreadPool,

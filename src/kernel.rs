@@ -225,11 +225,14 @@ mod tests {
                         }
                 })
                 .collect();
-            for r2 in sweep(end)
-                .chain(sweep(re * re))
-                .chain(random)
-                .chain([0.0, -0.0, f64::NAN])
-            {
+            for r2 in sweep(end).chain(sweep(re * re)).chain(random).chain([
+                0.0,
+                -0.0,
+                f64::NAN,
+                f64::from_bits(1),
+                f64::MAX,
+                f64::INFINITY,
+            ]) {
                 assert_eq!(
                     has_weight(r2),
                     r2 > 0.0 && r2 < end,
@@ -241,8 +244,11 @@ mod tests {
 
     #[test]
     fn a_radius_without_weight_ends_it_at_zero() {
-        for re in [0.0, -1.0, f64::NAN] {
+        // 1e-170: below the root of the smallest float, so no distance
+        // but 0 is that short.
+        for re in [0.0, -1.0, f64::NAN, 1e-170] {
             assert_eq!(weight_end_r2(re), 0.0);
+            assert_eq!(weight(f64::from_bits(1).sqrt(), re), 0.0);
         }
         assert_eq!(weight_end_r2(f64::INFINITY), f64::INFINITY);
     }

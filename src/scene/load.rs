@@ -290,29 +290,31 @@ fn read_scene(root: &Table<'_>) -> Result<Scene, SceneError> {
         profiles,
     };
 
-    // Checks on the whole scene, before anything is allocated: walls too
-    // thick for the domain (which would otherwise be reported as a count
-    // on the spacing), then the count.
-    let extent = (scene.domain.max - scene.domain.min).max();
+    // Checks on the whole scene, before anything is allocated: a wall
+    // whose layers cannot fit in the domain (a layer count in the
+    // billions would otherwise be reported as a particle count on the
+    // spacing), then the count.
+    let diagonal = (scene.domain.max - scene.domain.min).norm();
     for (k, (wall, places)) in scene.walls.iter().zip(&wall_places).enumerate() {
-        let thickness = (wall.layers as f64 + wall.dummy_layers as f64) * scene.spacing;
-        if thickness > extent {
-            let (field, span) = if wall.dummy_layers > wall.layers {
+        // From the first layer's particles to the last's, across the wall.
+        let span = (wall.layers as f64 + wall.dummy_layers as f64 - 1.0) * scene.spacing;
+        if span > diagonal {
+            let (field, place) = if wall.dummy_layers > wall.layers {
                 ("dummy_layers", &places.dummy_layers)
             } else {
                 ("layers", &places.layers)
             };
             return Err(src.error(
-                span,
+                place,
                 format!("wall[{k}].{field}"),
                 format!(
-                    "the wall's {} layers and {} dummy layers are {} m thick (at spacing {} m), \
-                     more than the domain's size ({} m); use fewer layers",
+                    "the wall's {} layers and {} dummy layers span {} m across (at spacing {} \
+                     m), more than the domain's diagonal ({} m); use fewer layers",
                     wall.layers,
                     wall.dummy_layers,
-                    num(thickness),
+                    num(span),
                     num(scene.spacing),
-                    num(extent)
+                    num(diagonal)
                 ),
             ));
         }

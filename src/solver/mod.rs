@@ -35,11 +35,15 @@ use settings::{Physics, SolverSettings, TwoPhaseSettings};
 use std::time::{Duration, Instant};
 
 /// Extra search radius beyond the Laplacian radius (and, for the near
-/// sub-list, the number-density radius), in l0: the neighbour list
-/// is built once per step at `r^n` and reused at `r*`, so it must cover the
-/// relative displacement within a step (at most `2 C l0` with Courant number
-/// `C ≤ 0.25`; more for a few particles pushed hard by the correction).
-const SEARCH_SKIN_L0: f64 = 0.6;
+/// sub-list, the number-density radius), in l0, for Courant number `C`: the
+/// neighbour list is built once per step at `r^n` and reused at `r*`, so it
+/// must cover the relative displacement of two particles within the step's
+/// explicit part, at most about `2 C l0` (both moving at the fastest speed
+/// the step was sized for, towards each other). 0.6 l0 for `C ≤ 0.25` (the
+/// default is 0.2), and a fifth more than `2 C l0` above that.
+fn search_skin_l0(courant: f64) -> f64 {
+    (2.4 * courant).max(0.6)
+}
 
 /// Wall time spent in each pass, accumulated over all steps.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -332,8 +336,9 @@ impl Solver {
         if surface_tension {
             reach = reach.max(self.physics.surface_tension_radius);
         }
-        let radius = (reach + SEARCH_SKIN_L0) * self.spacing;
-        let near_radius = (self.settings.re_density + SEARCH_SKIN_L0) * self.spacing;
+        let skin = search_skin_l0(self.settings.courant);
+        let radius = (reach + skin) * self.spacing;
+        let near_radius = (self.settings.re_density + skin) * self.spacing;
         if renumber::due(self) {
             // Only the list's cell order is used, so no near list yet.
             self.neighbours.build(&self.particles.position, radius);

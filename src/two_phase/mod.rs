@@ -191,7 +191,9 @@ impl GasPhase {
     }
 
     /// The number densities at `r*` of both stages, in one pass over the
-    /// neighbours (the stages share it): into `liquid` and `liquid_count`
+    /// near neighbours (the stages share it; a liquid or wall particle
+    /// first looks through its full list for gas within the Laplacian
+    /// radius): into `liquid` and `liquid_count`
     /// the liquid stage's, over every neighbour but non-reacting gas, for
     /// every particle but dummies; into the gas phase's own the gas
     /// stage's, over every neighbour, for gas particles and for the liquid

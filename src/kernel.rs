@@ -87,7 +87,7 @@ pub fn density_and_count(
     min_r: f64,
     include: impl Fn(usize) -> bool,
 ) -> (f64, u32) {
-    let (re, end_r2) = (kernel.re, kernel.end_r2);
+    let re = kernel.re;
     let ri = positions[i];
     let (mut sum, mut count) = (0.0, 0);
     for &j in neighbours {
@@ -98,7 +98,7 @@ pub fn density_and_count(
         // No weight from here out, bounded or not: the bound only takes a
         // pair farther out, where there is no weight either.
         let r2 = (positions[j] - ri).norm_squared();
-        if !(r2 > 0.0 && r2 < end_r2) {
+        if !kernel.has_weight(r2) {
             continue;
         }
         let w = bounded_weight(r2.sqrt(), re, min_r);
@@ -152,6 +152,14 @@ impl LatticeSums {
             lambda: wr2 / n0,
             end_r2: weight_end_r2(re),
         }
+    }
+
+    /// Whether a pair at squared distance `r2` \[m²\] (computed as
+    /// `d.norm_squared()`) has weight: `weight(r2.sqrt(), re) != 0`, told
+    /// without the root ([`weight_end_r2`]).
+    #[inline]
+    pub fn has_weight(&self, r2: f64) -> bool {
+        r2 > 0.0 && r2 < self.end_r2
     }
 
     /// Coefficient of the Laplacian, `2 D0 / (λ n0)` \[1/m²\].

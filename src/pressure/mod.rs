@@ -140,7 +140,6 @@ impl PressureSystem {
             SourceTerm::Mixed => -density / dt * kernels.density.gradient_coefficient(),
         };
         let re_density = kernels.density.re;
-        let end_r2 = lap.end_r2;
         let velocity = &particles.velocity;
         let (role, dirichlet) = (&self.role, &self.dirichlet);
 
@@ -163,7 +162,7 @@ impl PressureSystem {
                     let r2 = d.norm_squared();
                     // A pair without weight has no entry; an unknown
                     // neighbour needs only to be counted here.
-                    if !(r2 > 0.0 && r2 < end_r2) {
+                    if !lap.has_weight(r2) {
                         continue;
                     }
                     if divergence_scale != 0.0 && role[j] != PressureRole::Excluded {
@@ -201,7 +200,7 @@ impl PressureSystem {
                     continue;
                 }
                 let r2 = (pos[j] - pos[i]).norm_squared();
-                if !(r2 > 0.0 && r2 < end_r2) {
+                if !lap.has_weight(r2) {
                     continue;
                 }
                 let w = weight(r2.sqrt(), re);

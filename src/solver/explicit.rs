@@ -23,7 +23,6 @@ pub(super) fn apply(s: &mut Solver, dt: f64) {
     };
     let lap = s.kernels.laplacian;
     let laplacian = lap.laplacian_coefficient();
-    let end_r2 = lap.end_r2;
     let gravity = s.gravity;
     let neighbours = &s.neighbours;
     // Reacting gas moving with the liquid stage has liquid inertia and gas
@@ -55,7 +54,7 @@ pub(super) fn apply(s: &mut Solver, dt: f64) {
                 for &j in neighbours.of(i) {
                     let j = j as usize;
                     let r2 = (p.position[j] - ri).norm_squared();
-                    if r2 > 0.0 && r2 < end_r2 {
+                    if lap.has_weight(r2) {
                         viscous += (p.velocity[j] - ui) * crate::kernel::weight(r2.sqrt(), lap.re);
                     }
                 }

@@ -18,7 +18,7 @@ use rayon::prelude::*;
 pub(super) fn liquid_correction(s: &mut Solver, dt: f64) {
     let p = &s.particles;
     let re = s.kernels.density.re;
-    let end_r2 = s.kernels.density.end_r2;
+    let kernel = s.kernels.density;
     let coefficient = s.kernels.density.gradient_coefficient();
     let scale = -dt / s.liquid.density;
     let form = s.settings.gradient;
@@ -70,7 +70,7 @@ pub(super) fn liquid_correction(s: &mut Solver, dt: f64) {
             }
             let d = p.position[j] - ri;
             let r2 = d.norm_squared();
-            if !(r2 > 0.0 && r2 < end_r2) {
+            if !kernel.has_weight(r2) {
                 continue;
             }
             let factor = gradient_factor(r2, re, min_r);

@@ -31,7 +31,7 @@ pub(super) fn is_on(s: &Solver) -> bool {
 pub(super) fn apply(s: &mut Solver) {
     let p = &s.particles;
     let re = s.kernels.density.re;
-    let end_r2 = s.kernels.density.end_r2;
+    let kernel = s.kernels.density;
     let n0 = s.kernels.density.n0;
     let liquid_scale = s.settings.velocity_smoothing / n0;
     let gas_scale = s.settings.gas_velocity_smoothing / n0;
@@ -52,7 +52,7 @@ pub(super) fn apply(s: &mut Solver) {
             let j = j as usize;
             if p.kind[j] == phase {
                 let r2 = (p.position[j] - ri).norm_squared();
-                if r2 > 0.0 && r2 < end_r2 {
+                if kernel.has_weight(r2) {
                     *du += (p.velocity[j] - ui) * weight(r2.sqrt(), re);
                 }
             }

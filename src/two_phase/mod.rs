@@ -216,7 +216,7 @@ impl GasPhase {
         // The liquid stage's weight of a pair closer than the bound (the
         // seed's `w` for every other pair, so nothing is computed twice).
         let w_at_bound = weight(liquid_min_r, re);
-        let end_r2 = kernels.density.end_r2;
+        let kernel = kernels.density;
         let reacting = &self.reacting;
         liquid
             .par_iter_mut()
@@ -244,7 +244,7 @@ impl GasPhase {
                 for &j in neighbours.near(i) {
                     let j = j as usize;
                     let r2 = (pos[j] - ri).norm_squared();
-                    if r2 > 0.0 && r2 < end_r2 {
+                    if kernel.has_weight(r2) {
                         let r = r2.sqrt();
                         let w = weight(r, re);
                         *n_gas += w;
@@ -336,7 +336,7 @@ impl GasPhase {
     ) {
         let (kind, pos) = (&particles.kind, &particles.position);
         let re = kernels.density.re;
-        let end_r2 = kernels.density.end_r2;
+        let kernel = kernels.density;
         let scale = -dt / self.settings.density * kernels.density.gradient_coefficient();
         let (role, p) = (&self.system.role, &self.pressure);
         let reacting = &self.reacting;
@@ -363,7 +363,7 @@ impl GasPhase {
                 }
                 let d = pos[j] - ri;
                 let r2 = d.norm_squared();
-                if r2 > 0.0 && r2 < end_r2 {
+                if kernel.has_weight(r2) {
                     gradient += d * ((p[j] - floor) * weight(r2.sqrt(), re) / r2);
                 }
             }

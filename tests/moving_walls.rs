@@ -138,3 +138,46 @@ fn a_paddle_driven_by_a_time_series_follows_it() {
     // at most A ω² h² / 8 = 4.9e-6 m.
     assert!(worst < 6e-6, "{worst}");
 }
+
+#[test]
+fn a_run_with_a_motion_file_resumes_from_another_folder() {
+    // The scene names its motion file beside itself; the run starts in the
+    // scene's folder with a relative path, and resumes from elsewhere.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("paddle.csv"), "0.0,0.0\n1.0,0.01\n").unwrap();
+    let scene = common::paddle_flume(0.01, None, "type = \"file\"\npath = \"paddle.csv\"");
+    std::fs::write(dir.path().join("flume.toml"), scene).unwrap();
+    let mps = || std::process::Command::new(env!("CARGO_BIN_EXE_mps"));
+    let first = mps()
+        .current_dir(dir.path())
+        .args([
+            "run",
+            "flume.toml",
+            "--until",
+            "0.004",
+            "--checkpoint-every",
+            "0.002",
+        ])
+        .args(["--threads", "1", "--out", "run"])
+        .output()
+        .unwrap();
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let elsewhere = tempfile::tempdir().unwrap();
+    let resumed = mps()
+        .current_dir(elsewhere.path())
+        .arg("run")
+        .arg("--resume")
+        .arg(dir.path().join("run"))
+        .args(["--until", "0.008", "--threads", "1"])
+        .output()
+        .unwrap();
+    assert!(
+        resumed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&resumed.stderr)
+    );
+}

@@ -15,8 +15,10 @@ each; `--jobs` of them at once, one per core). The test's output goes to
 `DIR/dt_<value>/test.log`; a table of the verdicts is printed at the end
 and written to `DIR/summary.md`.
 
-`--set 'TABLE.KEY = VALUE'` adds a key to every copy (a table that the
-scene lacks is appended), for trying a setting across realizations;
+`--set 'TABLE.KEY = VALUE'` sets a key in every copy (replacing the scene's
+own value where it has one; a table that the scene lacks is appended), for
+trying a setting across realizations (`--set 'particles.spacing = 0.0015'`
+runs them on a finer lattice);
 `--env NAME=VALUE` sets an environment variable of the runs.
 
 Exit code 0 when every run passed the test, 1 otherwise, 2 on bad
@@ -71,8 +73,13 @@ def scene_text(dt_max, settings):
         if header:
             # The table's own lines: up to the next table header.
             body = re.split(r"^\[", text[header.end():], maxsplit=1, flags=re.M)[0]
-            if re.search(rf"^{re.escape(key)}\s*=", body, re.M):
-                fail(f"the scene already sets {table}.{key}; edit a copy by hand instead")
+            line = re.search(rf"^{re.escape(key)}\s*=.*$", body, re.M)
+            if line:
+                # The scene's own value is replaced, not doubled (a key twice
+                # is an error in TOML).
+                start, end = header.end() + line.start(), header.end() + line.end()
+                text = f"{text[:start]}{key} = {value}{text[end:]}"
+                continue
             at = header.end()
             text = f"{text[:at]}\n{key} = {value}{text[at:]}"
         else:

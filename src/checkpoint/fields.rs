@@ -27,7 +27,10 @@ pub struct Decoded {
 
 pub fn encode(solver: &Solver, scene: &Scene, progress: Option<&RunProgress>) -> Vec<u8> {
     let mut w = Writer::default();
-    w.str(&scene.source.to_string_lossy());
+    // Absolute, so that a run resumed from another folder still finds the
+    // files the scene names beside itself (a wall's motion file).
+    let source = std::path::absolute(&scene.source).unwrap_or_else(|_| scene.source.clone());
+    w.str(&source.to_string_lossy());
     w.str(&scene.text);
     w.f64(solver.time);
     w.u64(solver.step);

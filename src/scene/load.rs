@@ -117,8 +117,13 @@ fn is_identifier(name: &str) -> bool {
     !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
 }
 
-/// A coordinate for messages: at most 6 decimals, no trailing zeros.
+/// A coordinate for messages: at most 6 decimals, no trailing zeros; far
+/// from metres (below 1e-4 or from 1e6 on) in exponent form, so that no
+/// value prints as 0 or as hundreds of digits.
 fn num(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-4..1e6).contains(&x.abs()) {
+        return format!("{x:e}");
+    }
     let s = format!("{x:.6}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
     if s == "-0" { "0".into() } else { s.into() }
@@ -225,7 +230,7 @@ fn read_scene(root: &Table<'_>) -> Result<Scene, SceneError> {
         let span = two_phase_table.as_ref().map_or(0..0, |t| t.place(field));
         src.error(&span, format!("two_phase.{field}"), message)
     })?;
-    let output = read_output(root)?;
+    let output = read_output(root, solver.dt_min)?;
 
     let fluid_tables = root.tables("fluid")?;
     if fluid_tables.is_empty() {
@@ -518,7 +523,9 @@ fn read_liquid(root: &Table<'_>) -> Result<FluidProperties, SceneError> {
     Ok(liquid)
 }
 
-fn read_output(root: &Table<'_>) -> Result<OutputSettings, SceneError> {
+/// `[output]`; `dt_min` \[s\] is the scene's shortest step, which a run's end
+/// time must not be below (a run shorter than any step it may take).
+fn read_output(root: &Table<'_>, dt_min: f64) -> Result<OutputSettings, SceneError> {
     let mut output = OutputSettings {
         end_time: 1.0,
         interval: 0.01,
@@ -532,23 +539,34 @@ fn read_output(root: &Table<'_>) -> Result<OutputSettings, SceneError> {
         "[output]",
         misplaced,
     )?;
-    let positive = |key: &str| -> Result<Option<f64>, SceneError> {
+    let positive = |key: &str| -> Result<Option<At<f64>>, SceneError> {
         match t.f64(key)? {
             Some(v) if v.value <= 0.0 => Err(t.src().error(
                 &v.span,
                 t.field(key),
                 format!("must be a positive time in s, got {}", v.value),
             )),
-            v => Ok(v.map(|v| v.value)),
+            v => Ok(v),
         }
     };
     if let Some(v) = positive("end_time")? {
-        output.end_time = v;
+        if v.value < dt_min {
+            return Err(t.src().error(
+                &v.span,
+                t.field("end_time"),
+                format!(
+                    "{:e} s is shorter than the shortest step the scene allows, \
+                     solver.dt_min = {dt_min:e} s",
+                    v.value
+                ),
+            ));
+        }
+        output.end_time = v.value;
     }
     if let Some(v) = positive("interval")? {
-        output.interval = v;
+        output.interval = v.value;
     }
-    output.vtk_interval = positive("vtk_interval")?;
+    output.vtk_interval = positive("vtk_interval")?.map(|v| v.value);
     Ok(output)
 }
 

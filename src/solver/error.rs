@@ -6,7 +6,8 @@ use thiserror::Error;
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SolverError {
     #[error(
-        "the {stage} pressure solve did not converge at step {step} (t = {time:.6} s): relative residual {residual:.3e} after {iterations} iterations (raise solver.cg_max_iterations or lower solver.dt_max)"
+        "the {stage} pressure solve did not converge at step {step} (t = {time:.6} s): relative residual {residual:.3e} after {iterations} iterations ({})",
+        not_converged_advice(.residual, .iterations)
     )]
     PressureNotConverged {
         /// `"liquid"` or `"gas"`.
@@ -39,4 +40,47 @@ pub enum SolverError {
         step: u64,
         time: f64,
     },
+}
+
+/// What to change after a failed solve. A residual that is not a number
+/// before the first iteration means the system itself is not finite: no
+/// iteration count or time step cures that, a scene value out of range does.
+fn not_converged_advice(residual: &f64, iterations: &usize) -> &'static str {
+    if residual.is_nan() && *iterations == 0 {
+        "the pressure system is not finite before its first iteration: a scene value is far \
+         out of range; check the densities, gravity, solver.compressibility and \
+         solver.source_relaxation"
+    } else {
+        "raise solver.cg_max_iterations or lower solver.dt_max"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SolverError;
+
+    fn message(residual: f64, iterations: usize) -> String {
+        SolverError::PressureNotConverged {
+            stage: "liquid",
+            iterations,
+            residual,
+            step: 0,
+            time: 0.0,
+        }
+        .to_string()
+    }
+
+    #[test]
+    fn a_system_that_is_not_finite_is_blamed_on_the_scene_not_the_solver() {
+        let m = message(f64::NAN, 0);
+        assert!(
+            m.contains("not finite") && m.contains("solver.compressibility"),
+            "{m}"
+        );
+        assert!(!m.contains("cg_max_iterations"), "{m}");
+        let m = message(1e-3, 2000);
+        assert!(m.contains("raise solver.cg_max_iterations"), "{m}");
+        // A NaN reached after some iterations is a breakdown of the solve.
+        assert!(message(f64::NAN, 12).contains("lower solver.dt_max"));
+    }
 }

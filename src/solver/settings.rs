@@ -439,6 +439,9 @@ impl GasSettings {
     }
 }
 
+/// Largest kernel radius accepted \[l0\].
+pub const MAX_KERNEL_RADIUS: f64 = 10.0;
+
 impl SolverSettings {
     /// The free-surface test: `n < β n0`, or (when `surface_count_beta > 0`)
     /// fewer neighbours than `β_N N0`; `lattice` is the density kernel's.
@@ -472,6 +475,21 @@ impl SolverSettings {
             return Err((
                 field,
                 "a kernel radius must exceed one spacing (1.0 l0)".into(),
+            ));
+        }
+        if self.re_density > MAX_KERNEL_RADIUS || self.re_laplacian > MAX_KERNEL_RADIUS {
+            let (field, v) = if self.re_density > MAX_KERNEL_RADIUS {
+                ("re_density", self.re_density)
+            } else {
+                ("re_laplacian", self.re_laplacian)
+            };
+            return Err((
+                field,
+                format!(
+                    "must not exceed {MAX_KERNEL_RADIUS} l0, got {v}: MPS radii are 2-5 l0, and \
+                     the work per particle grows with the radius squared (some 300 neighbours \
+                     at 10 l0)"
+                ),
             ));
         }
         if !(self.surface_beta > 0.0 && self.surface_beta < 1.0) {
@@ -515,6 +533,13 @@ impl SolverSettings {
             return Err(("dt_min", "must be smaller than dt_max".into()));
         }
         positive("source_relaxation", self.source_relaxation)?;
+        if self.source_relaxation > 1.0 {
+            // Above 1 each step would more than undo the density deviation.
+            return Err((
+                "source_relaxation",
+                format!("must lie in (0, 1], got {}", self.source_relaxation),
+            ));
+        }
         if !(self.compressibility >= 0.0 && self.compressibility.is_finite()) {
             return Err(("compressibility", "must be zero or positive".into()));
         }

@@ -85,7 +85,25 @@ pub(super) fn read_motion(t: &Table<'_>, g: f64) -> Result<Option<WallMotion>, S
                     "a piston wavemaker needs gravity (the scene's gravity is zero)",
                 ));
             }
-            let (stroke, _) = piston_stroke(height, period, depth, g);
+            let (stroke, k) = piston_stroke(height, period, depth, g);
+            if !(stroke.is_finite() && stroke > 0.0) {
+                // cosh and sinh of 2kh overflow above k h ≈ 355 (56
+                // wavelengths), and cosh 2kh − 1 rounds to 0 for a vanishing k h.
+                let depth_span = m.req_f64("depth", "")?.span;
+                return Err(src.error(
+                    &depth_span,
+                    m.field("depth"),
+                    format!(
+                        "linear wavemaker theory gives no finite stroke for wave_height = {} m, \
+                         period = {} s, depth = {} m (k h = {:.3e}); give a depth and period of \
+                         a laboratory flume",
+                        super::num(height),
+                        super::num(period),
+                        super::num(depth),
+                        k * depth
+                    ),
+                ));
+            }
             MotionLaw::Sine {
                 amplitude: 0.5 * stroke,
                 period,

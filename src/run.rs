@@ -391,16 +391,34 @@ fn remove_frames_from(frames: &Path, first: u64) -> Result<(), RunError> {
 
 /// Makes `out` and `out/frames`, refusing to mix with an earlier run's files.
 pub fn prepare_output(out: &Path, overwrite: bool) -> Result<(), RunError> {
-    for path in earlier_output(out, overwrite)? {
-        let removed = if path.is_dir() {
-            std::fs::remove_dir_all(&path)
-        } else {
-            std::fs::remove_file(&path)
-        };
-        removed.map_err(io_error(&path))?;
+    let earlier = earlier_output(out, overwrite)?;
+    if !earlier.is_empty() {
+        replace_earlier(out, &earlier)?;
     }
     let frames = out.join("frames");
     std::fs::create_dir_all(&frames).map_err(io_error(&frames))
+}
+
+/// Removes an earlier run's files all or none: they are first moved into a
+/// folder of their own in `out` (a rename, which cannot half-happen), and
+/// put back if one of them cannot be moved, so that a file that cannot be
+/// removed does not leave the earlier run half deleted.
+fn replace_earlier(out: &Path, earlier: &[PathBuf]) -> Result<(), RunError> {
+    let aside = out.join(format!(".replaced-{}", std::process::id()));
+    std::fs::create_dir(&aside).map_err(io_error(&aside))?;
+    let mut moved: Vec<(&PathBuf, PathBuf)> = Vec::new();
+    for path in earlier {
+        let to = aside.join(path.file_name().unwrap_or_default());
+        if let Err(e) = std::fs::rename(path, &to) {
+            for (from, to) in moved.iter().rev() {
+                let _ = std::fs::rename(to, from);
+            }
+            let _ = std::fs::remove_dir(&aside);
+            return Err(io_error(path)(e));
+        }
+        moved.push((path, to));
+    }
+    std::fs::remove_dir_all(&aside).map_err(io_error(&aside))
 }
 
 /// The files of an earlier run in `out`, to be replaced (with `overwrite`),

@@ -46,8 +46,9 @@ pub(super) enum LayoutProblem {
     TooMany(f64),
     /// An adding region holds no lattice point at all.
     RegionEmpty(usize),
-    /// Every lattice point of an adding region is inside or next to a wall.
-    RegionInsideWall(usize),
+    /// Every lattice point of an adding region (the first index) is inside
+    /// or next to a wall; the second is the wall that takes most of them.
+    RegionInsideWall(usize, usize),
     /// After all regions and clipping, no fluid particle is left.
     NoFluid,
 }
@@ -56,7 +57,7 @@ impl LayoutProblem {
     pub fn field(&self) -> String {
         match self {
             LayoutProblem::TooMany(_) => "particles.spacing".into(),
-            LayoutProblem::RegionEmpty(i) | LayoutProblem::RegionInsideWall(i) => {
+            LayoutProblem::RegionEmpty(i) | LayoutProblem::RegionInsideWall(i, _) => {
                 format!("fluid[{i}]")
             }
             LayoutProblem::NoFluid => "fluid".into(),
@@ -73,10 +74,11 @@ impl LayoutProblem {
                 "the region contains no lattice point (points sit at origin + (i + 1/2, j + 1/2) \
                  * {spacing} m); make it larger or move it"
             ),
-            LayoutProblem::RegionInsideWall(_) => "the region lies entirely inside a wall: every \
-                 lattice point of it is on the solid side of a wall or within half a spacing of \
-                 its surface"
-                .into(),
+            LayoutProblem::RegionInsideWall(_, w) => format!(
+                "the region lies entirely inside the walls: every lattice point of it is on the \
+                 solid side of a wall or within half a spacing of its surface (wall[{w}] takes \
+                 the most of them)"
+            ),
             LayoutProblem::NoFluid => {
                 "the scene has no fluid particles: the regions subtract everything they add".into()
             }
@@ -342,7 +344,7 @@ pub(super) fn fluid_points(scene: &Scene) -> Result<Vec<(Vec2, Vec2, Phase)>, La
         .iter()
         .map(|w| Path::new(wall_polyline(w)))
         .collect();
-    let clipped = |p: Vec2| paths.iter().any(|w| w.clips(p, near));
+    let clipped_by = |p: Vec2| paths.iter().position(|w| w.clips(p, near));
     let lattice =
         |i: i64, j: i64| scene.origin + Vec2::new((i as f64 + 0.5) * l0, (j as f64 + 0.5) * l0);
     let mut out = Vec::new();
@@ -354,6 +356,7 @@ pub(super) fn fluid_points(scene: &Scene) -> Result<Vec<(Vec2, Vec2, Phase)>, La
         let lo = (b.min - scene.origin) / l0 - Vec2::repeat(0.5);
         let hi = (b.max - scene.origin) / l0 - Vec2::repeat(0.5);
         let (mut own, mut survivors) = (0usize, 0usize);
+        let mut clipped = vec![0usize; paths.len()];
         for j in lo.y.floor() as i64..=hi.y.ceil() as i64 {
             for i in lo.x.floor() as i64..=hi.x.ceil() as i64 {
                 let p = lattice(i, j);
@@ -361,7 +364,8 @@ pub(super) fn fluid_points(scene: &Scene) -> Result<Vec<(Vec2, Vec2, Phase)>, La
                     continue;
                 }
                 own += 1;
-                if clipped(p) {
+                if let Some(w) = clipped_by(p) {
+                    clipped[w] += 1;
                     continue;
                 }
                 survivors += 1;
@@ -378,7 +382,8 @@ pub(super) fn fluid_points(scene: &Scene) -> Result<Vec<(Vec2, Vec2, Phase)>, La
             return Err(LayoutProblem::RegionEmpty(r));
         }
         if survivors == 0 {
-            return Err(LayoutProblem::RegionInsideWall(r));
+            let most = (0..clipped.len()).max_by_key(|&w| (clipped[w], usize::MAX - w));
+            return Err(LayoutProblem::RegionInsideWall(r, most.unwrap_or(0)));
         }
     }
     if out.is_empty() {
@@ -771,8 +776,17 @@ mod tests {
         let below = rect(v(0.0, 0.0), v(0.2, 0.1), Operation::Add);
         let s = scene(l0, vec![above.clone()], vec![bed.clone()]);
         assert_eq!(fluid_points(&s).unwrap().len(), 20 * 10);
-        let s = scene(l0, vec![above, below], vec![bed]);
-        assert_eq!(fluid_points(&s), Err(LayoutProblem::RegionInsideWall(1)));
+        let s = scene(l0, vec![above.clone(), below.clone()], vec![bed.clone()]);
+        assert_eq!(fluid_points(&s), Err(LayoutProblem::RegionInsideWall(1, 0)));
+        // The message names the wall that swallows the region, not the first.
+        let far = Wall {
+            geometry: WallGeometry::Polyline {
+                points: vec![v(0.9, 0.0), v(0.9, 0.3)],
+            },
+            ..bed.clone()
+        };
+        let s = scene(l0, vec![above, below], vec![far, bed]);
+        assert_eq!(fluid_points(&s), Err(LayoutProblem::RegionInsideWall(1, 1)));
     }
 
     #[test]

@@ -83,12 +83,30 @@ pub(super) fn parse(text: &str, source: &Path) -> Result<Scene, SceneError> {
     let src = Source::new(source, text);
     let doc = DeTable::parse(text).map_err(|e| {
         let span = e.span().unwrap_or(0..0);
-        src.error(&span, "", format!("invalid TOML: {}", e.message()))
+        src.error(&span, "", toml_message(e.message(), text.get(span.clone())))
     })?;
     let root = Table::root(&src, &doc);
     let mut scene = read_scene(&root)?;
     scene.text = text.to_string();
     Ok(scene)
+}
+
+/// The parser's message, with the text it points at when that is a name
+/// (the parser says "duplicate key" without saying which).
+fn toml_message(message: &str, at: Option<&str>) -> String {
+    let at = at
+        .map(str::trim)
+        .filter(|t| !t.is_empty() && t.len() <= 60 && !t.contains('\n'));
+    let mut m = format!("invalid TOML: {message}");
+    if let Some(at) = at {
+        m.push_str(&format!(" (`{at}`)"));
+    }
+    if message.contains("duplicate key") {
+        m.push_str(
+            ": a key or table given twice, or a [table.key] before the [[table]] it belongs to",
+        );
+    }
+    m
 }
 
 /// Default gravitational acceleration \[m/s²\].
@@ -390,7 +408,7 @@ fn read_scene(root: &Table<'_>) -> Result<Scene, SceneError> {
     // Fluid regions that the walls swallow, and a scene left without fluid.
     geometry::fluid_points(&scene).map_err(|p| {
         let span = match p {
-            LayoutProblem::RegionEmpty(i) | LayoutProblem::RegionInsideWall(i) => {
+            LayoutProblem::RegionEmpty(i) | LayoutProblem::RegionInsideWall(i, _) => {
                 fluid_tables[i].span().clone()
             }
             _ => fluid_tables[0].span().clone(),
@@ -1018,6 +1036,19 @@ max = [1.0, 1.0]
 
     fn err(text: &str) -> SceneError {
         Scene::parse(text, Path::new("t.toml")).expect_err("should be rejected")
+    }
+
+    #[test]
+    fn a_table_given_twice_is_named() {
+        let e = err(&format!(
+            "{BASE}\n[output]\nend_time = 1.0\n[output]\ninterval = 0.1\n"
+        ));
+        assert!(
+            e.message.contains("duplicate key (`output`)"),
+            "{}",
+            e.message
+        );
+        assert!(e.message.contains("given twice"), "{}", e.message);
     }
 
     #[test]

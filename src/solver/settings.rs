@@ -464,33 +464,27 @@ impl SolverSettings {
                 Err((name, format!("must be a positive number, got {v}")))
             }
         }
-        positive("re_density", self.re_density)?;
-        positive("re_laplacian", self.re_laplacian)?;
-        if self.re_density <= 1.0 || self.re_laplacian <= 1.0 {
-            let field = if self.re_density <= 1.0 {
-                "re_density"
-            } else {
-                "re_laplacian"
-            };
-            return Err((
-                field,
-                "a kernel radius must exceed one spacing (1.0 l0)".into(),
-            ));
-        }
-        if self.re_density > MAX_KERNEL_RADIUS || self.re_laplacian > MAX_KERNEL_RADIUS {
-            let (field, v) = if self.re_density > MAX_KERNEL_RADIUS {
-                ("re_density", self.re_density)
-            } else {
-                ("re_laplacian", self.re_laplacian)
-            };
-            return Err((
-                field,
-                format!(
-                    "must not exceed {MAX_KERNEL_RADIUS} l0, got {v}: MPS radii are 2-5 l0, and \
-                     the work per particle grows with the radius squared (some 300 neighbours \
-                     at 10 l0)"
-                ),
-            ));
+        for (field, v) in [
+            ("re_density", self.re_density),
+            ("re_laplacian", self.re_laplacian),
+        ] {
+            positive(field, v)?;
+            if v <= 1.0 {
+                return Err((
+                    field,
+                    "a kernel radius must exceed one spacing (1.0 l0)".into(),
+                ));
+            }
+            if v > MAX_KERNEL_RADIUS {
+                return Err((
+                    field,
+                    format!(
+                        "must not exceed {MAX_KERNEL_RADIUS} l0, got {v}: MPS radii are 2-5 l0, \
+                         and the work per particle grows with the radius squared (some 300 \
+                         neighbours at 10 l0)"
+                    ),
+                ));
+            }
         }
         if !(self.surface_beta > 0.0 && self.surface_beta < 1.0) {
             return Err((

@@ -1,7 +1,7 @@
 //! `[wall.motion]`: a moving wall's law, read and checked.
 
 use super::SceneError;
-use super::reader::Table;
+use super::reader::{At, Table};
 use crate::particles::Vec2;
 use crate::wall_motion::{MotionLaw, WallMotion, piston_stroke};
 use std::path::Path;
@@ -33,10 +33,10 @@ pub(super) fn read_motion(t: &Table<'_>, g: f64) -> Result<Option<WallMotion>, S
     let allowed: Vec<&str> = ["type", "direction"].iter().chain(own).copied().collect();
     m.check_keys(&allowed, &format!("a {kind} [wall.motion]"), |_| None)?;
 
-    let positive = |key: &str, what: &str| -> Result<f64, SceneError> {
+    let positive = |key: &str, what: &str| -> Result<At<f64>, SceneError> {
         let v = m.req_f64(key, what)?;
         if v.value > 0.0 {
-            Ok(v.value)
+            Ok(v)
         } else {
             Err(src.error(
                 &v.span,
@@ -67,8 +67,8 @@ pub(super) fn read_motion(t: &Table<'_>, g: f64) -> Result<Option<WallMotion>, S
 
     let law = match kind {
         "sine" => {
-            let amplitude = positive("amplitude", "amplitude in m (half the stroke)")?;
-            let period = positive("period", "period in s")?;
+            let amplitude = positive("amplitude", "amplitude in m (half the stroke)")?.value;
+            let period = positive("period", "period in s")?.value;
             MotionLaw::Sine {
                 amplitude,
                 period,
@@ -76,8 +76,8 @@ pub(super) fn read_motion(t: &Table<'_>, g: f64) -> Result<Option<WallMotion>, S
             }
         }
         "piston" => {
-            let height = positive("wave_height", "target wave height H in m")?;
-            let period = positive("period", "wave period T in s")?;
+            let height = positive("wave_height", "target wave height H in m")?.value;
+            let period = positive("period", "wave period T in s")?.value;
             let depth = positive("depth", "still-water depth h at the paddle in m")?;
             if g <= 0.0 {
                 return Err(m.error_here(
@@ -85,13 +85,12 @@ pub(super) fn read_motion(t: &Table<'_>, g: f64) -> Result<Option<WallMotion>, S
                     "a piston wavemaker needs gravity (the scene's gravity is zero)",
                 ));
             }
-            let (stroke, k) = piston_stroke(height, period, depth, g);
+            let (stroke, k) = piston_stroke(height, period, depth.value, g);
             if !(stroke.is_finite() && stroke > 0.0) {
                 // cosh and sinh of 2kh overflow above k h ≈ 355 (56
                 // wavelengths), and cosh 2kh − 1 rounds to 0 for a vanishing k h.
-                let depth_span = m.req_f64("depth", "")?.span;
                 return Err(src.error(
-                    &depth_span,
+                    &depth.span,
                     m.field("depth"),
                     format!(
                         "linear wavemaker theory gives no finite stroke for wave_height = {} m, \
@@ -99,8 +98,8 @@ pub(super) fn read_motion(t: &Table<'_>, g: f64) -> Result<Option<WallMotion>, S
                          a laboratory flume",
                         super::num(height),
                         super::num(period),
-                        super::num(depth),
-                        k * depth
+                        super::num(depth.value),
+                        k * depth.value
                     ),
                 ));
             }

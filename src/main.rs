@@ -319,6 +319,13 @@ fn check(case: &Path) -> ExitCode {
     ] {
         let _ = writeln!(out, "  {:<8} {}", kind.name(), p.count(kind));
     }
+    for (field, given, kept) in scene.thinned_outlines() {
+        let _ = writeln!(
+            out,
+            "outline    {field}: {given} points given, laid out along {kept} (the others lie \
+             within 0.1 l0 of the line through their neighbours)"
+        );
+    }
     let _ = writeln!(
         out,
         "kernel     re = {} l0: n0 = {:.6}, N0 = {};  re = {} l0: n0 = {:.6}, lambda = {:.6} l0^2",

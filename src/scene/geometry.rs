@@ -25,10 +25,15 @@
 //! than `½ l0` to an already accepted one (overlapping walls, very short
 //! segments) are dropped, wall points taking precedence over dummies.
 //!
+//! **Thinning.** Walls and polygons are laid out along their vertices less
+//! those within a tenth of `l0` of the line through their neighbours
+//! ([`super::outline`]), so a finely sampled bed gets layers `l0` apart.
+//!
 //! Cost: `O(N (R + S))` for `N` candidate lattice points, `R` regions and `S`
-//! wall segments; the wall dedupe uses a hash grid, `O(B)` for `B` boundary
-//! points.
+//! wall segments after thinning; the wall dedupe uses a hash grid, `O(B)` for
+//! `B` boundary points.
 
+use super::outline;
 use super::{Aabb, Operation, Phase, Scene, SceneError, Shape, Wall, WallGeometry};
 use crate::particles::{Kind, Particles, Vec2};
 use std::collections::HashMap;
@@ -86,15 +91,17 @@ impl LayoutProblem {
     }
 }
 
-/// A boundary particle and the wall segment that placed it.
+/// A boundary particle and the stretch of wall that placed it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct BoundaryPoint {
     pub position: Vec2,
     pub kind: Kind,
     /// Index of the wall in the scene.
     pub wall: usize,
-    /// Index of the polyline segment (for a tank: 0 left, 1 bottom, 2 right).
-    pub segment: usize,
+    /// The wall's given vertices at the two ends of the straight piece the
+    /// point was laid along (for a tank: 0 to 1 left, 1 to 2 bottom, 2 to 3
+    /// right); more than one apart where vertices in between were thinned.
+    pub vertices: (usize, usize),
 }
 
 /// Lays out every particle: fluid first (regions in order, each row by row from
@@ -153,13 +160,63 @@ pub(super) fn estimate_particles(scene: &Scene) -> f64 {
         .iter()
         .map(|w| {
             let t = (w.layers + w.dummy_layers) as f64;
-            let poly = wall_polyline(w);
+            let poly = Path::of_wall(w, l0).points;
             poly.windows(2)
                 .map(|s| ((s[1] - s[0]).norm() / l0 + 1.0 + 2.0 * t) * t)
                 .sum::<f64>()
         })
         .sum();
     fluid + walls
+}
+
+/// A shape as the layout uses it: a polygon thinned, others as they are.
+fn thinned(shape: &Shape, l0: f64) -> Shape {
+    match shape {
+        Shape::Polygon { points } => {
+            let kept = outline::kept_polygon_vertices(points, outline::TOLERANCE * l0);
+            Shape::Polygon {
+                points: kept.iter().map(|&k| points[k]).collect(),
+            }
+        }
+        other => other.clone(),
+    }
+}
+
+/// The walls and polygons whose layout drops some of their vertices: the
+/// scene field, and how many vertices were given and kept.
+pub(super) fn thinning(scene: &Scene) -> Vec<(String, usize, usize)> {
+    let l0 = scene.spacing;
+    let mut out = Vec::new();
+    for (r, region) in scene.regions.iter().enumerate() {
+        if let Shape::Polygon { points } = &region.shape {
+            let kept = outline::kept_polygon_vertices(points, outline::TOLERANCE * l0);
+            if kept.len() < points.len() {
+                out.push((format!("fluid[{r}].points"), points.len(), kept.len()));
+            }
+        }
+    }
+    for (w, wall) in scene.walls.iter().enumerate() {
+        if let WallGeometry::Polyline { points } = &wall.geometry {
+            let kept = Path::of_wall(wall, l0).points.len();
+            if kept < points.len() {
+                out.push((format!("wall[{w}].points"), points.len(), kept));
+            }
+        }
+    }
+    out
+}
+
+/// The first bend of a wall's thinned path sharper than `max_degrees`: the
+/// index of its vertex among those given, and the turn in degrees. Only a
+/// curve tighter than the thinning's tolerance across makes one out of gentler
+/// given bends.
+pub(super) fn thinned_bend(wall: &Wall, l0: f64, max_degrees: f64) -> Option<(usize, f64)> {
+    let path = Path::of_wall(wall, l0);
+    (1..path.segments()).find_map(|v| {
+        let (a, b) = (path.dir[v - 1], path.dir[v]);
+        let turn = (a.x * b.y - a.y * b.x).atan2(a.dot(&b)).to_degrees();
+        (turn.abs() > max_degrees).then_some((path.given[v], turn.abs()))
+    })
 }
 
 /// Bounding box of a shape.
@@ -242,6 +299,8 @@ pub(super) fn wall_polyline(wall: &Wall) -> Vec<Vec2> {
 /// A polyline with its segment directions and solid-side normals.
 struct Path {
     points: Vec<Vec2>,
+    /// Index of each point among the vertices given in the scene.
+    given: Vec<usize>,
     /// Unit direction of segment `s`.
     dir: Vec<Vec2>,
     /// Unit normal of segment `s` pointing into the solid (right-hand side).
@@ -259,7 +318,20 @@ enum Turn {
 }
 
 impl Path {
+    /// A wall's polyline, thinned as the layout uses it.
+    fn of_wall(wall: &Wall, l0: f64) -> Path {
+        let all = wall_polyline(wall);
+        let given = outline::kept_vertices(&all, outline::TOLERANCE * l0);
+        Path::through(given.iter().map(|&k| all[k]).collect(), given)
+    }
+
+    #[cfg(test)]
     fn new(points: Vec<Vec2>) -> Path {
+        let given = (0..points.len()).collect();
+        Path::through(points, given)
+    }
+
+    fn through(points: Vec<Vec2>, given: Vec<usize>) -> Path {
         let dir: Vec<Vec2> = points
             .windows(2)
             .map(|s| (s[1] - s[0]).normalize())
@@ -267,6 +339,7 @@ impl Path {
         let normal = dir.iter().map(|d| Vec2::new(d.y, -d.x)).collect();
         Path {
             points,
+            given,
             dir,
             normal,
         }
@@ -339,12 +412,13 @@ pub(super) fn fluid_points(scene: &Scene) -> Result<Vec<(Vec2, Vec2, Phase)>, La
     let l0 = scene.spacing;
     let tol = TOLERANCE * l0;
     let near = 0.5 * l0 - tol;
-    let paths: Vec<Path> = scene
-        .walls
-        .iter()
-        .map(|w| Path::new(wall_polyline(w)))
-        .collect();
+    let paths: Vec<Path> = scene.walls.iter().map(|w| Path::of_wall(w, l0)).collect();
     let clipped_by = |p: Vec2| paths.iter().position(|w| w.clips(p, near));
+    let shapes: Vec<Shape> = scene
+        .regions
+        .iter()
+        .map(|r| thinned(&r.shape, l0))
+        .collect();
     let lattice =
         |i: i64, j: i64| scene.origin + Vec2::new((i as f64 + 0.5) * l0, (j as f64 + 0.5) * l0);
     let mut out = Vec::new();
@@ -352,7 +426,8 @@ pub(super) fn fluid_points(scene: &Scene) -> Result<Vec<(Vec2, Vec2, Phase)>, La
         if region.operation != Operation::Add {
             continue;
         }
-        let b = shape_bounds(&region.shape);
+        let shape = &shapes[r];
+        let b = shape_bounds(shape);
         let lo = (b.min - scene.origin) / l0 - Vec2::repeat(0.5);
         let hi = (b.max - scene.origin) / l0 - Vec2::repeat(0.5);
         let (mut own, mut survivors) = (0usize, 0usize);
@@ -360,7 +435,7 @@ pub(super) fn fluid_points(scene: &Scene) -> Result<Vec<(Vec2, Vec2, Phase)>, La
         for j in lo.y.floor() as i64..=hi.y.ceil() as i64 {
             for i in lo.x.floor() as i64..=hi.x.ceil() as i64 {
                 let p = lattice(i, j);
-                if !inside(&region.shape, p, tol) {
+                if !inside(shape, p, tol) {
                     continue;
                 }
                 own += 1;
@@ -370,9 +445,7 @@ pub(super) fn fluid_points(scene: &Scene) -> Result<Vec<(Vec2, Vec2, Phase)>, La
                 }
                 survivors += 1;
                 // A later region containing the point decides its fate.
-                let overridden = scene.regions[r + 1..]
-                    .iter()
-                    .any(|later| inside(&later.shape, p, tol));
+                let overridden = shapes[r + 1..].iter().any(|later| inside(later, p, tol));
                 if !overridden {
                     out.push((p, region.velocity, region.phase));
                 }
@@ -398,7 +471,7 @@ struct Candidate {
     /// 1-based layer counted from the surface.
     layer: usize,
     wall: usize,
-    segment: usize,
+    vertices: (usize, usize),
 }
 
 /// Places the wall and dummy layers of every wall: walls first, then dummies.
@@ -406,13 +479,7 @@ pub(super) fn boundary_points(scene: &Scene) -> Vec<BoundaryPoint> {
     let l0 = scene.spacing;
     let mut candidates = Vec::new();
     for (w, wall) in scene.walls.iter().enumerate() {
-        wall_candidates(
-            &Path::new(wall_polyline(wall)),
-            wall,
-            w,
-            l0,
-            &mut candidates,
-        );
+        wall_candidates(&Path::of_wall(wall, l0), wall, w, l0, &mut candidates);
     }
     let kind = |c: &Candidate| {
         if c.layer <= scene.walls[c.wall].layers {
@@ -444,7 +511,7 @@ pub(super) fn boundary_points(scene: &Scene) -> Vec<BoundaryPoint> {
             position: c.position,
             kind: kind(c),
             wall: c.wall,
-            segment: c.segment,
+            vertices: c.vertices,
         });
     }
     accepted
@@ -477,7 +544,7 @@ fn wall_candidates(path: &Path, wall: &Wall, w: usize, l0: f64, out: &mut Vec<Ca
                     position,
                     layer,
                     wall: w,
-                    segment,
+                    vertices: (path.given[segment], path.given[segment + 1]),
                 });
             }
         };

@@ -16,6 +16,7 @@ mod profile;
 mod reader;
 
 use super::geometry::{self, LayoutProblem};
+use super::outline;
 use super::{
     Aabb, FluidProperties, Operation, OutputSettings, Phase, Region, Scene, Settle, Shape, Wall,
     WallGeometry,
@@ -344,6 +345,20 @@ fn read_scene(root: &Table<'_>) -> Result<Scene, SceneError> {
     }
     geometry::check_estimate(&scene)
         .map_err(|p| src.error(&spacing.span, p.field(), p.message(scene.spacing)))?;
+    for (w, wall) in scene.walls.iter().enumerate() {
+        if let Some((k, turn)) = geometry::thinned_bend(wall, scene.spacing, MAX_TURN_DEGREES) {
+            return Err(src.error(
+                &wall_places[w].points[k],
+                format!("wall[{w}].points[{k}]"),
+                format!(
+                    "the wall turns by {turn:.0} degrees here once the points within 0.1 l0 of \
+                     the line through their neighbours are dropped (a bend tighter than the \
+                     lattice can show); at most {MAX_TURN_DEGREES} are supported (ease the bend \
+                     or split it into separate walls)"
+                ),
+            ));
+        }
+    }
     // Every wall and dummy particle inside the domain, and a moving wall's
     // over its whole travel.
     let boundary = geometry::boundary_points(&scene);
@@ -386,12 +401,12 @@ fn read_scene(root: &Table<'_>) -> Result<Scene, SceneError> {
                 }
             }
             WallGeometry::Polyline { points } => {
-                let s = b.segment;
-                let k = if (points[s] - b.position).norm() <= (points[s + 1] - b.position).norm() {
-                    s
-                } else {
-                    s + 1
-                };
+                // The given vertex nearest the point, of the piece that laid it.
+                let (first, last) = b.vertices;
+                let distance = |k: usize| (points[k] - b.position).norm();
+                let k = (first..=last)
+                    .min_by(|&i, &j| distance(i).total_cmp(&distance(j)))
+                    .unwrap_or(first);
                 return Err(src.error(
                     &places.points[k],
                     format!("wall[{}].points[{k}]", b.wall),
@@ -588,30 +603,6 @@ fn read_output(root: &Table<'_>, dt_min: f64) -> Result<OutputSettings, SceneErr
     Ok(output)
 }
 
-/// The first pair of a polygon's edges that cross each other (edge `k`
-/// from point `k` to the next), if any. Edges that only share a vertex do
-/// not count; the polygons of a scene have a few dozen points at most, so
-/// every pair is tried.
-fn crossing_edges(vertices: &[Vec2]) -> Option<(usize, usize)> {
-    let n = vertices.len();
-    let turn = |a: Vec2, b: Vec2, c: Vec2| (b - a).perp(&(c - a));
-    for i in 0..n {
-        let (p, q) = (vertices[i], vertices[(i + 1) % n]);
-        for j in i + 2..n {
-            if i == 0 && j == n - 1 {
-                continue;
-            }
-            let (r, s) = (vertices[j], vertices[(j + 1) % n]);
-            let crosses =
-                turn(p, q, r) * turn(p, q, s) < 0.0 && turn(r, s, p) * turn(r, s, q) < 0.0;
-            if crosses {
-                return Some((i, j));
-            }
-        }
-    }
-    None
-}
-
 /// Rejects a point outside the domain.
 fn check_inside(
     t: &Table<'_>,
@@ -751,7 +742,7 @@ fn read_region(t: &Table<'_>, domain: &Aabb) -> Result<Region, SceneError> {
                      so that its parts cancel)",
                 ));
             }
-            if let Some((a, b)) = crossing_edges(&vertices) {
+            if let Some((a, b)) = outline::crossing_edges(&vertices) {
                 return Err(t.src().error(
                     &points.span,
                     t.field("points"),

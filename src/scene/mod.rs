@@ -7,6 +7,7 @@
 
 mod geometry;
 mod load;
+mod outline;
 
 pub use load::SceneError;
 
@@ -196,6 +197,13 @@ impl Scene {
     /// walls, then the wall and dummy layers.
     pub fn build_particles(&self) -> Result<Particles, SceneError> {
         geometry::build_particles(self)
+    }
+
+    /// The walls and polygons laid out along fewer vertices than given (those
+    /// within a tenth of `l0` of the line through their neighbours are
+    /// dropped): the scene field, the vertices given and the vertices kept.
+    pub fn thinned_outlines(&self) -> Vec<(String, usize, usize)> {
+        geometry::thinning(self)
     }
 
     /// The walls with a `motion`, and which of `particles` belong to each.

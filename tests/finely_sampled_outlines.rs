@@ -1,0 +1,147 @@
+//! A bed or a water outline given as thousands of points (a measured
+//! bathymetry, a sampled curve) is laid out along the vertices that matter:
+//! its wall layers stay a spacing apart, and points along a straight piece
+//! change nothing.
+
+use mps::particles::Kind;
+use mps::scene::Scene;
+use std::path::Path;
+
+fn toml_points(points: &[[f64; 2]]) -> String {
+    let pairs: Vec<String> = points
+        .iter()
+        .map(|p| format!("[{:?}, {:?}]", p[0], p[1]))
+        .collect();
+    format!("[{}]", pairs.join(", "))
+}
+
+/// `corners` with `per_piece` points on each straight piece between them.
+fn sampled(corners: &[[f64; 2]], per_piece: usize, closed: bool) -> Vec<[f64; 2]> {
+    let mut ends: Vec<[f64; 2]> = corners.to_vec();
+    if closed {
+        ends.push(corners[0]);
+    }
+    let mut out = Vec::new();
+    for piece in ends.windows(2) {
+        let (a, b) = (piece[0], piece[1]);
+        for k in 0..per_piece {
+            let t = k as f64 / per_piece as f64;
+            out.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
+        }
+    }
+    if !closed {
+        out.push(*corners.last().expect("corners"));
+    }
+    out
+}
+
+#[test]
+fn a_bed_and_a_water_outline_sampled_finely_are_laid_out_as_their_corners() {
+    let text = std::fs::read_to_string("cases/breaking_wave.toml").expect("the scene");
+    let bed = [[-0.06, 0.0], [0.2, 0.0], [1.5, 0.13], [1.5, 0.2]];
+    let water = [[0.0, 0.0], [1.0, 0.0], [1.0, 0.08], [0.0, 0.08]];
+    assert!(text.contains(&toml_points(&bed)) && text.contains(&toml_points(&water)));
+    let fine = text
+        .replace(
+            &toml_points(&bed),
+            &toml_points(&sampled(&bed, 2000, false)),
+        )
+        .replace(
+            &toml_points(&water),
+            &toml_points(&sampled(&water, 2000, true)),
+        );
+
+    let coarse = Scene::parse(&text, Path::new("breaking_wave.toml")).unwrap();
+    let fine = Scene::parse(&fine, Path::new("fine.toml")).unwrap();
+    assert_eq!(coarse.thinned_outlines(), vec![]);
+    assert_eq!(
+        fine.thinned_outlines(),
+        vec![
+            ("fluid[0].points".to_string(), 8000, 4),
+            ("wall[1].points".to_string(), 6001, 4)
+        ]
+    );
+    let (a, b) = (
+        coarse.build_particles().unwrap(),
+        fine.build_particles().unwrap(),
+    );
+    assert_eq!(a.kind, b.kind);
+    assert_eq!(a.position, b.position);
+}
+
+#[test]
+fn a_curved_bed_sampled_finely_gets_its_wall_layers_a_spacing_apart() {
+    // A bowl: a half circle of radius 0.1 m, solid below, given as 20,001
+    // points (0.016 mm apart at l0 = 4 mm), with water in it.
+    let (radius, l0) = (0.1, 0.004);
+    let n = 20_000;
+    let bowl: Vec<[f64; 2]> = (0..=n)
+        .map(|k| {
+            // From the left rim down and round to the right: the solid is on
+            // the right-hand side going that way, outside the circle.
+            let a = std::f64::consts::PI * (1.0 + k as f64 / n as f64);
+            [radius * a.cos(), radius * a.sin()]
+        })
+        .collect();
+    let text = format!(
+        r#"
+[domain]
+min = [-0.15, -0.15]
+max = [0.15, 0.05]
+
+[particles]
+spacing = {l0}
+
+[[fluid]]
+shape = "rectangle"
+min = [-0.1, -0.1]
+max = [0.1, -0.02]
+
+[[wall]]
+type = "polyline"
+points = {points}
+layers = 1
+dummy_layers = 2
+"#,
+        points = toml_points(&bowl)
+    );
+    let scene = Scene::parse(&text, Path::new("bowl.toml")).unwrap();
+    let thinned = scene.thinned_outlines();
+    assert_eq!(thinned.len(), 1);
+    let (field, given, kept) = &thinned[0];
+    assert_eq!((field.as_str(), *given), ("wall[0].points", n + 1));
+    assert!(*kept > 10 && *kept < 200, "{kept} vertices kept");
+
+    let particles = scene.build_particles().unwrap();
+    // Each layer follows the circle offset (m - 1/2) l0 into the solid and
+    // should hold about its length over l0 points: a little more, since each
+    // chord of the thinned bowl (about 2.5 l0) gets a whole number of
+    // spacings (3 of 0.83 l0 where the rounding is worst). Laid along every
+    // given vertex, the layers took a point at each (0.016 mm apart) and
+    // kept those 0.5 l0 from each other: about twice as many.
+    for (kind, layers) in [(Kind::Wall, 1..2), (Kind::Dummy, 2..4)] {
+        let expected: f64 = layers
+            .map(|m| std::f64::consts::PI * (radius + (m as f64 - 0.5) * l0) / l0)
+            .sum();
+        let count = particles.count(kind) as f64;
+        assert!(
+            count >= expected && count < 1.25 * expected,
+            "{count} {} particles where the layers' length gives {expected:.0}",
+            kind.name()
+        );
+    }
+    // And no two boundary particles closer than 0.8 l0.
+    let boundary: Vec<_> = (0..particles.len())
+        .filter(|&i| matches!(particles.kind[i], Kind::Wall | Kind::Dummy))
+        .map(|i| particles.position[i])
+        .collect();
+    let closest = boundary
+        .iter()
+        .enumerate()
+        .flat_map(|(i, p)| boundary[i + 1..].iter().map(move |q| (p - q).norm()))
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        closest > 0.8 * l0,
+        "two boundary particles {closest} m apart"
+    );
+}

@@ -79,6 +79,8 @@ const MIN_SPACINGS_ACROSS: f64 = 4.0;
 /// typo too (it could never be filled: the particle cap is 5e6), and would
 /// leave particles flying off to nowhere undetected.
 const MAX_SPACINGS_ACROSS: f64 = 1e6;
+/// Farthest a domain corner may lie from the lattice origin, in spacings.
+const MAX_LATTICE_INDEX: f64 = (1u64 << 40) as f64;
 
 pub(super) fn parse(text: &str, source: &Path) -> Result<Scene, SceneError> {
     let src = Source::new(source, text);
@@ -206,6 +208,32 @@ fn read_scene(root: &Table<'_>) -> Result<Scene, SceneError> {
     let domain = read_domain(root)?;
     let (spacing, origin, settle) = read_particles(root)?;
     let extent = domain.value.max - domain.value.min;
+    let origin = match origin {
+        Some(o) => {
+            // Lattice indices beyond 2^40 would place points to no better
+            // than 1e-4 l0, and past 2^63 not at all.
+            let reach = [domain.value.min, domain.value.max]
+                .iter()
+                .map(|c| ((c - o.value) / spacing.value).amax())
+                .fold(0.0, f64::max);
+            if reach.is_nan() || reach > MAX_LATTICE_INDEX {
+                return Err(src.error(
+                    &o.span,
+                    "particles.origin".to_string(),
+                    format!(
+                        "the lattice origin {} lies {} spacings from the domain {}; lattice \
+                         points that far from it cannot be placed to a fraction of l0: put the \
+                         origin in or near the domain",
+                        show(o.value),
+                        num(reach),
+                        show_box(&domain.value)
+                    ),
+                ));
+            }
+            o.value
+        }
+        None => Vec2::zeros(),
+    };
     if spacing.value * MIN_SPACINGS_ACROSS > extent.x.min(extent.y) {
         return Err(src.error(
             &spacing.span,
@@ -222,7 +250,7 @@ fn read_scene(root: &Table<'_>) -> Result<Scene, SceneError> {
             &domain.span,
             "domain.max".to_string(),
             format!(
-                "a domain {} m x {} m spans more than {MAX_SPACINGS_ACROSS:e} spacings of {} m along an axis; check the units of [domain]",
+                "a domain {} m x {} m spans more than {MAX_SPACINGS_ACROSS:e} spacings of {} m along an axis; check the units of [domain] and of particles.spacing",
                 extent.x, extent.y, spacing.value
             ),
         ));
@@ -475,7 +503,10 @@ fn read_domain(root: &Table<'_>) -> Result<At<Aabb>, SceneError> {
     })
 }
 
-fn read_particles(root: &Table<'_>) -> Result<(At<f64>, Vec2, Settle), SceneError> {
+/// `[particles]`: the spacing, the lattice origin if given, the settling.
+type ParticlesTable = (At<f64>, Option<At<Vec2>>, Settle);
+
+fn read_particles(root: &Table<'_>) -> Result<ParticlesTable, SceneError> {
     let t = root.table("particles", "particles")?.ok_or_else(|| {
         root.error_here(
             "particles",
@@ -495,7 +526,7 @@ fn read_particles(root: &Table<'_>) -> Result<(At<f64>, Vec2, Settle), SceneErro
             format!("must be positive, got {} m", spacing.value),
         ));
     }
-    let origin = t.vec2("origin")?.map_or(Vec2::zeros(), |o| o.value);
+    let origin = t.vec2("origin")?;
     let mut settle = Settle::default();
     if let Some(time) = t.f64("settle_time")? {
         if !(time.value >= 0.0 && time.value.is_finite()) {
@@ -1030,6 +1061,47 @@ max = [1.0, 1.0]
     }
 
     #[test]
+    fn a_motion_direction_of_tiny_components_is_still_a_direction() {
+        let wall = "[[wall]]\ntype = \"polyline\"\npoints = [[1.05, 0.0], [1.05, 1.0]]\n";
+        let motion = "[wall.motion]\ntype = \"sine\"\namplitude = 0.01\nperiod = 1.0\n";
+        let s = Scene::parse(
+            &format!("{BASE}{wall}{motion}direction = [1e-320, -1e-320]\n"),
+            Path::new("t.toml"),
+        )
+        .unwrap();
+        let d = s.walls[1].motion.as_ref().unwrap().direction;
+        let expected = Vec2::new(1.0, -1.0).normalize();
+        assert!((d - expected).norm() < 1e-15, "{d:?}");
+        let e = err(&format!("{BASE}{wall}{motion}direction = [0.0, -0.0]\n"));
+        assert_eq!(e.field, "wall[1].motion.direction");
+    }
+
+    #[test]
+    fn a_lattice_origin_far_from_the_domain_is_refused_at_the_origin() {
+        let far = BASE.replace("spacing = 0.05", "spacing = 0.05\norigin = [1e300, 0.0]");
+        let e = err(&far);
+        assert_eq!((e.field.as_str(), e.line), ("particles.origin", 8));
+        assert!(
+            e.message.contains("put the origin in or near the domain"),
+            "{e}"
+        );
+        // Real-world coordinates are fine: the origin in the domain's corner.
+        let utm = BASE
+            .replace("spacing = 0.05", "spacing = 0.05\norigin = [500000.0, 0.0]")
+            .replace("[-0.25, -0.25]", "[499999.75, -0.25]")
+            .replace("max = [1.25, 1.25]", "max = [500001.25, 1.25]")
+            .replace("min = [0.0, 0.0]", "min = [500000.0, 0.0]")
+            .replace("max = [0.5, 0.5]", "max = [500000.5, 0.5]")
+            .replace("max = [1.0, 1.0]", "max = [500001.0, 1.0]");
+        let s = Scene::parse(&utm, Path::new("t.toml")).unwrap();
+        let liquid = s
+            .build_particles()
+            .unwrap()
+            .count(crate::particles::Kind::Liquid);
+        assert_eq!(liquid, 100);
+    }
+
+    #[test]
     fn a_table_given_twice_is_named() {
         let e = err(&format!(
             "{BASE}\n[output]\nend_time = 1.0\n[output]\ninterval = 0.1\n"
@@ -1064,7 +1136,8 @@ max = [1.0, 1.0]
         let e = err(&format!("{BASE}\n[solver]\ncg_max_iterations = -5\n"));
         assert_eq!(e.field, "solver.cg_max_iterations");
         assert!(
-            e.message.contains("expected a whole number, 0 or more")
+            e.message
+                .contains("expected a whole number (no sign, no decimal point)")
                 && !e.message.contains("usize"),
             "{e}"
         );

@@ -58,10 +58,11 @@ pub(super) fn read_motion(t: &Table<'_>, g: f64) -> Result<Option<WallMotion>, S
     };
 
     let direction = match m.vec2("direction")? {
-        Some(d) if d.value.norm() == 0.0 => {
+        Some(d) if d.value.amax() == 0.0 => {
             return Err(src.error(&d.span, m.field("direction"), "must not be the zero vector"));
         }
-        Some(d) => d.value.normalize(),
+        // Scaled first: the square of a component as small as 1e-160 is 0.
+        Some(d) => (d.value / d.value.amax()).normalize(),
         None => Vec2::new(1.0, 0.0),
     };
 

@@ -460,7 +460,7 @@ fn plain_types(message: &str) -> String {
         .fold(message.to_string(), |m, ty| {
             m.replace(
                 &format!("expected {ty}"),
-                "expected a whole number, 0 or more",
+                "expected a whole number (no sign, no decimal point)",
             )
         })
 }

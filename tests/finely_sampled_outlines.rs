@@ -114,23 +114,23 @@ dummy_layers = 2
 
     let particles = scene.build_particles().unwrap();
     // Each layer follows the circle offset (m - 1/2) l0 into the solid and
-    // should hold about its length over l0 points: a little more, since each
-    // chord of the thinned bowl (about 2.5 l0) gets a whole number of
-    // spacings (3 of 0.83 l0 where the rounding is worst). Laid along every
-    // given vertex, the layers took a point at each (0.016 mm apart) and
-    // kept those 0.5 l0 from each other: about twice as many.
+    // should hold its length over l0 points. Laid along every given vertex,
+    // the layers took a point at each (0.016 mm apart) and kept those 0.5 l0
+    // from each other, about twice as many (160 wall particles); laid along
+    // the thinned chords (about 2.5 l0 each) with a point on every corner,
+    // each chord got a whole number of spacings, a fifth too many (95).
     for (kind, layers) in [(Kind::Wall, 1..2), (Kind::Dummy, 2..4)] {
         let expected: f64 = layers
             .map(|m| std::f64::consts::PI * (radius + (m as f64 - 0.5) * l0) / l0)
             .sum();
         let count = particles.count(kind) as f64;
         assert!(
-            count >= expected && count < 1.25 * expected,
-            "{count} {} particles where the layers' length gives {expected:.0}",
+            (count / expected - 1.0).abs() < 0.03,
+            "{count} {} particles where the layers' length gives {expected:.1}",
             kind.name()
         );
     }
-    // And no two boundary particles closer than 0.8 l0.
+    // And no two boundary particles closer than 0.9 l0.
     let boundary: Vec<_> = (0..particles.len())
         .filter(|&i| matches!(particles.kind[i], Kind::Wall | Kind::Dummy))
         .map(|i| particles.position[i])

@@ -15,7 +15,10 @@
 //! The offset lines of two neighbouring segments are joined at their
 //! intersection (a mitre), which gets a point of its own; between two such
 //! corners the points are spread evenly at about `l0`, and an open end keeps
-//! half a spacing of margin. Where the path turns towards the fluid (a tank's
+//! half a spacing of margin. A vertex where two segments shorter than `8 l0`
+//! meet at a bend of at most 30° (a traced curve) is not a corner: the
+//! points run on along the offset chords, so each chord does not round its
+//! own count. Where the path turns towards the fluid (a tank's
 //! bottom corners, a bed meeting an upward slope) the mitres lie beyond the
 //! vertex and the layers fill the wedge behind it; a right-angled corner gets a
 //! full square block whose point `(a, b)` layers from the two faces is in layer
@@ -37,6 +40,7 @@ use super::outline;
 use super::{Aabb, Operation, Phase, Scene, SceneError, Shape, Wall, WallGeometry};
 use crate::particles::{Kind, Particles, Vec2};
 use std::collections::HashMap;
+use std::ops::Range;
 
 /// Most particles a scene may have (estimated before anything is allocated).
 pub(super) const MAX_PARTICLES: f64 = 5_000_000.0;
@@ -98,9 +102,10 @@ pub(super) struct BoundaryPoint {
     pub kind: Kind,
     /// Index of the wall in the scene.
     pub wall: usize,
-    /// The wall's given vertices at the two ends of the straight piece the
+    /// The wall's given vertices at the two ends of the piece of path the
     /// point was laid along (for a tank: 0 to 1 left, 1 to 2 bottom, 2 to 3
-    /// right); more than one apart where vertices in between were thinned.
+    /// right); more than one apart where vertices in between were thinned or
+    /// are the gentle bends of a curve.
     pub vertices: (usize, usize),
 }
 
@@ -365,6 +370,29 @@ impl Path {
         }
     }
 
+    /// The pieces a wall's layers are laid along, as segment ranges
+    /// `(first, end)`: cut at every vertex but where two segments shorter
+    /// than [`SMOOTH_SEGMENT`]` l0` meet at a bend of at most
+    /// [`SMOOTH_TURN_DEGREES`].
+    fn pieces(&self, l0: f64) -> Vec<(usize, usize)> {
+        let short = |s: usize| (self.points[s + 1] - self.points[s]).norm() < SMOOTH_SEGMENT * l0;
+        let smooth = |v: usize| {
+            let (a, b) = (self.dir[v - 1], self.dir[v]);
+            let turn = (a.x * b.y - a.y * b.x).atan2(a.dot(&b)).to_degrees();
+            short(v - 1) && short(v) && turn.abs() <= SMOOTH_TURN_DEGREES
+        };
+        let mut pieces = Vec::new();
+        let mut first = 0;
+        for v in 1..self.segments() {
+            if !smooth(v) {
+                pieces.push((first, v));
+                first = v;
+            }
+        }
+        pieces.push((first, self.segments()));
+        pieces
+    }
+
     /// Signed distance of `p` from the line of segment `s`, positive in the solid.
     fn line_depth(&self, s: usize, p: Vec2) -> f64 {
         (p - self.points[s]).dot(&self.normal[s])
@@ -517,14 +545,25 @@ pub(super) fn boundary_points(scene: &Scene) -> Vec<BoundaryPoint> {
     accepted
 }
 
+/// Segments shorter than this many `l0` ...
+const SMOOTH_SEGMENT: f64 = 8.0;
+/// ... meeting at a bend of at most this many degrees are laid out as one
+/// piece (a traced curve): a chord of a few `l0` given a whole number of
+/// spacings of its own would come out up to a fifth too dense.
+const SMOOTH_TURN_DEGREES: f64 = 30.0;
+
 /// The layers of one wall. Layer `m` follows the polyline offset by
 /// `(m − ½) l0` into the solid, with mitred corners (the offset lines of two
-/// neighbouring segments meet at one corner point). A point sits on every
-/// corner; between two corners the points are spread evenly at about `l0`; an
-/// open end gets half a spacing of margin. On a lattice-aligned tank this puts
-/// every point on a lattice point and fills each corner with a square block.
+/// neighbouring segments meet at one corner point). The path is cut into
+/// pieces at its corners: every vertex but those where two segments shorter
+/// than [`SMOOTH_SEGMENT`]` l0` meet at a bend of at most
+/// [`SMOOTH_TURN_DEGREES`] (a curve). A point sits on every corner; along a
+/// piece the points are spread evenly at about `l0`; an open end gets half a
+/// spacing of margin. On a lattice-aligned tank this puts every point on a
+/// lattice point and fills each corner with a square block.
 fn wall_candidates(path: &Path, wall: &Wall, w: usize, l0: f64, out: &mut Vec<Candidate>) {
     let last = path.points.len() - 1;
+    let pieces = path.pieces(l0);
     for layer in 1..=wall.layers + wall.dummy_layers {
         let h = (layer as f64 - 0.5) * l0;
         let corner = |v: usize| -> Vec2 {
@@ -537,55 +576,112 @@ fn wall_candidates(path: &Path, wall: &Wall, w: usize, l0: f64, out: &mut Vec<Ca
                 path.points[v] + (n1 + n2) * (h / (1.0 + n1.dot(&n2)))
             }
         };
-        let mut push = |position: Vec2, segment: usize| {
-            // Guards odd geometry (very short segments between sharp bends).
-            if path.clips(position, 0.0) {
-                out.push(Candidate {
-                    position,
-                    layer,
-                    wall: w,
-                    vertices: (path.given[segment], path.given[segment + 1]),
-                });
-            }
-        };
-        for s in 0..path.segments() {
-            let (a, b, d) = (corner(s), corner(s + 1), path.dir[s]);
-            let len = (b - a).dot(&d);
+        for &(first, end) in &pieces {
+            let vertices = (path.given[first], path.given[end]);
+            let mut push = |position: Vec2| {
+                // Guards odd geometry (very short segments between sharp bends).
+                if path.clips(position, 0.0) {
+                    out.push(Candidate {
+                        position,
+                        layer,
+                        wall: w,
+                        vertices,
+                    });
+                }
+            };
+            let offset = OffsetPiece::new(path, first..end, &corner);
+            let len = offset.length();
             let count = |x: f64| (x.round() as usize).max(1);
-            match (s == 0, s + 1 == last) {
+            match (first == 0, end == last) {
                 (true, true) => {
                     let n = count(len / l0);
                     let step = len / n as f64;
                     for k in 0..n {
-                        push(a + d * ((k as f64 + 0.5) * step), s);
+                        push(offset.at_from_start((k as f64 + 0.5) * step));
                     }
                 }
                 (true, false) => {
                     let n = count(len / l0 + 0.5);
                     let step = len / (n as f64 - 0.5);
                     for k in 0..n - 1 {
-                        push(a + d * ((k as f64 + 0.5) * step), s);
+                        push(offset.at_from_start((k as f64 + 0.5) * step));
                     }
                 }
                 (false, true) => {
                     let n = count(len / l0 + 0.5);
                     let step = len / (n as f64 - 0.5);
                     for k in (0..n - 1).rev() {
-                        push(b - d * ((k as f64 + 0.5) * step), s);
+                        push(offset.at_from_end((k as f64 + 0.5) * step));
                     }
                 }
                 (false, false) => {
                     let n = count(len / l0);
                     let step = len / n as f64;
                     for k in 1..n {
-                        push(a + d * (k as f64 * step), s);
+                        push(offset.at_from_start(k as f64 * step));
                     }
                 }
             }
-            if s + 1 != last {
-                push(b, s);
+            if end != last {
+                push(corner(end));
             }
         }
+    }
+}
+
+/// One piece of a wall layer: the offset segments between two corners.
+struct OffsetPiece<'a> {
+    /// The corner points, one more than the segments.
+    corners: Vec<Vec2>,
+    dir: &'a [Vec2],
+    /// Length of each offset segment along its direction (the mitres put
+    /// both its corners on the segment's offset line).
+    lengths: Vec<f64>,
+}
+
+impl<'a> OffsetPiece<'a> {
+    fn new(path: &'a Path, segments: Range<usize>, corner: &impl Fn(usize) -> Vec2) -> Self {
+        let corners: Vec<Vec2> = (segments.start..=segments.end).map(corner).collect();
+        let dir = &path.dir[segments];
+        let lengths = corners
+            .windows(2)
+            .zip(dir)
+            .map(|(c, d)| (c[1] - c[0]).dot(d))
+            .collect();
+        OffsetPiece {
+            corners,
+            dir,
+            lengths,
+        }
+    }
+
+    fn length(&self) -> f64 {
+        self.lengths.iter().sum()
+    }
+
+    /// The point `t` along the piece from its first corner.
+    fn at_from_start(&self, t: f64) -> Vec2 {
+        let mut t = t;
+        let last = self.lengths.len() - 1;
+        for k in 0..last {
+            if t <= self.lengths[k] {
+                return self.corners[k] + self.dir[k] * t;
+            }
+            t -= self.lengths[k];
+        }
+        self.corners[last] + self.dir[last] * t
+    }
+
+    /// The point `t` along the piece back from its last corner.
+    fn at_from_end(&self, t: f64) -> Vec2 {
+        let mut t = t;
+        for k in (1..self.lengths.len()).rev() {
+            if t <= self.lengths[k] {
+                return self.corners[k + 1] - self.dir[k] * t;
+            }
+            t -= self.lengths[k];
+        }
+        self.corners[1] - self.dir[0] * t
     }
 }
 
@@ -826,6 +922,28 @@ mod tests {
             l0,
             0.75 * l0,
         );
+    }
+
+    #[test]
+    fn traced_curves_have_no_holes() {
+        let l0 = 0.01;
+        // A wavy bed (crests and troughs of radius 13.5 l0) and a bowl of
+        // radius 20 l0, each traced at 501 points: laid along the thinned
+        // chords as pieces, not chord by chord.
+        let wavy: Vec<Vec2> = (0..=500)
+            .map(|k| {
+                let x = 0.8 * k as f64 / 500.0;
+                v(x, 0.03 * (std::f64::consts::TAU * x / 0.4).sin())
+            })
+            .collect();
+        assert_complete_band(&wavy, l0, 0.75 * l0);
+        let bowl: Vec<Vec2> = (0..=500)
+            .map(|k| {
+                let a = std::f64::consts::PI * (1.0 + k as f64 / 500.0);
+                v(0.2 * a.cos(), 0.2 * a.sin())
+            })
+            .collect();
+        assert_complete_band(&bowl, l0, 0.75 * l0);
     }
 
     #[test]

@@ -5,6 +5,8 @@
 
 use mps::particles::Kind;
 use mps::scene::Scene;
+use mps::solver::Solver;
+use mps::validate::measure::hydrostatic_pressure;
 use std::path::Path;
 
 fn toml_points(points: &[[f64; 2]]) -> String {
@@ -143,5 +145,92 @@ dummy_layers = 2
     assert!(
         closest > 0.8 * l0,
         "two boundary particles {closest} m apart"
+    );
+}
+
+#[test]
+fn water_in_a_finely_traced_bowl_comes_to_rest_with_hydrostatic_pressure() {
+    // A bowl of radius 0.1 m traced at 20,001 points, with vertical sides
+    // above its rim, water 9 cm deep at l0 = 4 mm, settled for 50 ms (the
+    // lattice meets the curve at every angle); the pressure 3 l0 above the
+    // wall at its bottom and where it slopes at 45 degrees. Laid along every
+    // given point, the layers held 375 wall particles where their length
+    // gives 213, and the settling threw a particle out through the bottom
+    // at its second step. Along the thinned chords with a corner at every
+    // chord (each rounding its own count, so the spacing went uneven), the
+    // pressures were as close (-1.3 %, -0.6 %) but the water did not come
+    // to rest: a particle at 3.7 cm/s over 0.5-1 s, twice the bound.
+    let (radius, n) = (0.1, 20_000);
+    let mut bowl = vec![[-radius, 0.05]];
+    bowl.extend((0..=n).map(|k| {
+        let a = std::f64::consts::PI * (1.0 + k as f64 / n as f64);
+        [radius * a.cos(), radius * a.sin()]
+    }));
+    bowl.push([radius, 0.05]);
+    let text = format!(
+        r#"
+[domain]
+min = [-0.13, -0.13]
+max = [0.13, 0.08]
+
+[particles]
+spacing = 0.004
+settle_time = 0.05
+
+[[fluid]]
+shape = "rectangle"
+min = [-0.1, -0.1]
+max = [0.1, -0.01]
+
+[[wall]]
+type = "polyline"
+points = {points}
+
+[output]
+end_time = 1.0
+
+[[probe]]
+name = "p_bottom"
+type = "pressure"
+at = [0.0, -0.0875]
+
+[[probe]]
+# 1.25 cm from the wall where it slopes at 45 degrees.
+name = "p_slope"
+type = "pressure"
+at = [0.0619, -0.0619]
+"#,
+        points = toml_points(&bowl)
+    );
+    let scene = Scene::parse(&text, Path::new("bowl.toml")).unwrap();
+    let mut solver = Solver::start(&scene).expect("the bowl settles");
+    let mut fastest: f64 = 0.0;
+    let probes = hydrostatic_pressure(&scene, &mut solver, (0.5, 1.0), |s| {
+        if s.time >= 0.5 {
+            fastest = fastest.max(s.max_speed());
+        }
+    })
+    .expect("the water in the bowl must not diverge");
+    for p in &probes {
+        println!(
+            "{} at y = {:.4} m: {:.1} Pa against rho g h = {:.1} Pa ({:+.2} %)",
+            p.name,
+            p.y,
+            p.mean,
+            p.expected,
+            100.0 * (p.mean - p.expected) / p.expected
+        );
+    }
+    println!("fastest particle over 0.5-1 s: {fastest:.4} m/s");
+    // The still-water test's bounds: 3 % of rho g h, 2 % of sqrt(g H).
+    assert_eq!(probes.len(), 2);
+    for p in &probes {
+        let error = p.relative_error();
+        assert!(error <= 0.03, "{} off by {:.2} %", p.name, 100.0 * error);
+    }
+    let limit = 0.02 * (9.81 * 0.09f64).sqrt();
+    assert!(
+        fastest <= limit,
+        "a particle at {fastest} m/s (bound {limit:.4})"
     );
 }

@@ -17,6 +17,7 @@ mod reader;
 
 use super::geometry::{self, LayoutProblem};
 use super::outline;
+use super::walls;
 use super::{
     Aabb, FluidProperties, Operation, OutputSettings, Phase, Region, Scene, Settle, Shape, Wall,
     WallGeometry,
@@ -374,7 +375,7 @@ fn read_scene(root: &Table<'_>) -> Result<Scene, SceneError> {
     geometry::check_estimate(&scene)
         .map_err(|p| src.error(&spacing.span, p.field(), p.message(scene.spacing)))?;
     for (w, wall) in scene.walls.iter().enumerate() {
-        if let Some((k, turn)) = geometry::thinned_bend(wall, scene.spacing, MAX_TURN_DEGREES) {
+        if let Some((k, turn)) = walls::thinned_bend(wall, scene.spacing, MAX_TURN_DEGREES) {
             return Err(src.error(
                 &wall_places[w].points[k],
                 format!("wall[{w}].points[{k}]"),
@@ -389,7 +390,7 @@ fn read_scene(root: &Table<'_>) -> Result<Scene, SceneError> {
     }
     // Every wall and dummy particle inside the domain, and a moving wall's
     // over its whole travel.
-    let boundary = geometry::boundary_points(&scene);
+    let boundary = walls::boundary_points(&scene);
     for b in &boundary {
         let Some(motion) = &scene.walls[b.wall].motion else {
             continue;

@@ -8,6 +8,7 @@
 mod geometry;
 mod load;
 mod outline;
+mod walls;
 
 pub use load::SceneError;
 
@@ -216,7 +217,7 @@ impl Scene {
         if self.walls.iter().all(|w| w.motion.is_none()) {
             return Ok(walls);
         }
-        let boundary = geometry::boundary_points(self);
+        let boundary = walls::boundary_points(self);
         let n = particles.len();
         let Some(first_id) = n.checked_sub(boundary.len()) else {
             return Err(format!(

@@ -129,8 +129,9 @@ fn crossing_edges_among(vertices: &[Vec2], edges: &mut [usize]) -> Option<(usize
     None
 }
 
-/// Distance from `p` to the segment `a b` (to `a` if the segment has no length).
-fn distance_to_segment(a: Vec2, b: Vec2, p: Vec2) -> f64 {
+/// Closest point of segment `a b` to `p`: its parameter in `[0, 1]` and
+/// distance (`a` itself if the segment has no length).
+pub(super) fn closest_on_segment(a: Vec2, b: Vec2, p: Vec2) -> (f64, f64) {
     let ab = b - a;
     let len2 = ab.norm_squared();
     let t = if len2 > 0.0 {
@@ -138,7 +139,11 @@ fn distance_to_segment(a: Vec2, b: Vec2, p: Vec2) -> f64 {
     } else {
         0.0
     };
-    (a + ab * t - p).norm()
+    (t, (a + ab * t - p).norm())
+}
+
+fn distance_to_segment(a: Vec2, b: Vec2, p: Vec2) -> f64 {
+    closest_on_segment(a, b, p).1
 }
 
 #[cfg(test)]

@@ -24,7 +24,9 @@ use super::{
 };
 use crate::particles::Vec2;
 use crate::probes::{ProbeKind, ProbeSpec};
-use crate::solver::settings::{GasSettings, Physics, SolverSettings, TwoPhaseSettings};
+use crate::solver::settings::{
+    GasSettings, MAX_DENSITY, Physics, SolverSettings, TwoPhaseSettings,
+};
 use reader::{At, Source, Span, Table};
 use std::collections::HashMap;
 use std::fmt;
@@ -115,6 +117,10 @@ fn toml_message(message: &str, at: Option<&str>) -> String {
 
 /// Default gravitational acceleration \[m/s²\].
 const GRAVITY: [f64; 2] = [0.0, -9.81];
+/// Largest gravity a scene may set \[m/s²\]: far past a geotechnical
+/// centrifuge's, so a larger value is a unit mistake (and 1e300 overflowed
+/// the first pressure solve).
+const MAX_GRAVITY: f64 = 1e4;
 /// Sharpest bend of a polyline wall \[degrees\]; sharper ones leave no room
 /// for the layers.
 const MAX_TURN_DEGREES: f64 = 135.0;
@@ -202,9 +208,20 @@ fn read_scene(root: &Table<'_>) -> Result<Scene, SceneError> {
             .file_stem()
             .map_or_else(|| "scene".to_string(), |s| s.to_string_lossy().into_owned()),
     };
-    let gravity = root
-        .vec2("gravity")?
-        .map_or(Vec2::new(GRAVITY[0], GRAVITY[1]), |g| g.value);
+    let gravity = match root.vec2("gravity")? {
+        Some(g) if g.value.norm() > MAX_GRAVITY => {
+            return Err(src.error(
+                &g.span,
+                "gravity".to_string(),
+                format!(
+                    "{} m/s^2 is more than {MAX_GRAVITY:e} m/s^2 (about 1,000 g); check the units",
+                    show(g.value)
+                ),
+            ));
+        }
+        Some(g) => g.value,
+        None => Vec2::new(GRAVITY[0], GRAVITY[1]),
+    };
 
     let domain = read_domain(root)?;
     let (spacing, origin, settle) = read_particles(root)?;
@@ -563,11 +580,15 @@ fn read_liquid(root: &Table<'_>) -> Result<FluidProperties, SceneError> {
     };
     t.check_keys(&["density", "viscosity"], "[liquid]", misplaced)?;
     if let Some(d) = t.f64("density")? {
-        if d.value <= 0.0 {
+        if !(d.value > 0.0 && d.value <= MAX_DENSITY) {
             return Err(t.src().error(
                 &d.span,
                 t.field("density"),
-                format!("must be positive, got {} kg/m^3", d.value),
+                format!(
+                    "must be positive and at most {MAX_DENSITY:e} kg/m^3 (mercury is 13,534), \
+                     got {} kg/m^3; check the units",
+                    num(d.value)
+                ),
             ));
         }
         liquid.density = d.value;

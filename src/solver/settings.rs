@@ -409,6 +409,11 @@ impl Default for GasSettings {
     }
 }
 
+/// Largest density of either phase \[kg/m³\]: far past any liquid's
+/// (mercury 13,534), so a larger value is a unit mistake (1e308 overflowed
+/// the first pressure solve).
+pub const MAX_DENSITY: f64 = 1e5;
+
 impl GasSettings {
     /// Checks ranges; on failure returns the offending field name and why.
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
@@ -420,6 +425,15 @@ impl GasSettings {
             }
         };
         positive("density", self.density)?;
+        if self.density > MAX_DENSITY {
+            return Err((
+                "density",
+                format!(
+                    "must be at most {:e} kg/m^3, got {:e} kg/m^3; check the units",
+                    MAX_DENSITY, self.density
+                ),
+            ));
+        }
         if !(self.surface_beta > 0.0 && self.surface_beta < 1.0) {
             return Err((
                 "surface_beta",

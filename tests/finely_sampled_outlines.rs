@@ -72,6 +72,44 @@ fn a_bed_and_a_water_outline_sampled_finely_are_laid_out_as_their_corners() {
 }
 
 #[test]
+fn jitter_under_a_tenth_of_a_spacing_is_dropped_not_refused() {
+    // The breaking wave's flat bed traced every 0.05 mm with a sawtooth of
+    // +-0.08 mm (0.04 l0): every traced point turns by about 144 degrees,
+    // past the 135 allowed, which refused the scene while bends were checked
+    // on the given points. Thinned, it is the scene's bed to 0.1 l0.
+    let text = std::fs::read_to_string("cases/breaking_wave.toml").expect("the scene");
+    let bed = [[-0.06, 0.0], [0.2, 0.0], [1.5, 0.13], [1.5, 0.2]];
+    let mut traced = vec![bed[0]];
+    let n = 5200;
+    for k in 1..n {
+        let x = -0.06 + 0.26 * k as f64 / n as f64;
+        traced.push([x, if k % 2 == 0 { 8e-5 } else { -8e-5 }]);
+    }
+    traced.extend_from_slice(&bed[1..]);
+    let jittery = text.replace(&toml_points(&bed), &toml_points(&traced));
+    let coarse = Scene::parse(&text, Path::new("breaking_wave.toml")).unwrap();
+    let jittery = Scene::parse(&jittery, Path::new("jittery.toml")).unwrap();
+    assert_eq!(
+        jittery.thinned_outlines(),
+        vec![("wall[1].points".to_string(), n + 3, 4)]
+    );
+    // The kept path is the bed's within the tolerance (a traced point next
+    // to the toe may stand in for it), and so are the particles.
+    let (a, b) = (
+        coarse.build_particles().unwrap(),
+        jittery.build_particles().unwrap(),
+    );
+    assert_eq!((a.len(), &a.kind), (b.len(), &b.kind));
+    let moved = (0..a.len())
+        .map(|i| (a.position[i] - b.position[i]).norm())
+        .fold(0.0, f64::max);
+    assert!(
+        moved <= 0.1 * coarse.spacing,
+        "a particle moved by {moved} m"
+    );
+}
+
+#[test]
 fn a_curved_bed_sampled_finely_gets_its_wall_layers_a_spacing_apart() {
     // A bowl: a half circle of radius 0.1 m, solid below, given as 20,001
     // points (0.016 mm apart at l0 = 4 mm), with water in it.

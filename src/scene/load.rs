@@ -391,16 +391,26 @@ fn read_scene(root: &Table<'_>) -> Result<Scene, SceneError> {
     }
     geometry::check_estimate(&scene)
         .map_err(|p| src.error(&spacing.span, p.field(), p.message(scene.spacing)))?;
+    // Bends are checked on the path the layout follows, the thinned one.
     for (w, wall) in scene.walls.iter().enumerate() {
-        if let Some((k, turn)) = walls::thinned_bend(wall, scene.spacing, MAX_TURN_DEGREES) {
+        if let Some(bend) = walls::sharp_bend(wall, scene.spacing, MAX_TURN_DEGREES) {
+            let k = bend.vertex;
+            let what = if bend.as_given {
+                format!("the polyline turns by {:.0} degrees here", bend.degrees)
+            } else {
+                format!(
+                    "the wall turns by {:.0} degrees here once the points within 0.1 l0 of the \
+                     line through their neighbours are dropped (a bend, or jitter, tighter \
+                     than the lattice can show: smooth the outline or ease the bend)",
+                    bend.degrees
+                )
+            };
             return Err(src.error(
                 &wall_places[w].points[k],
                 format!("wall[{w}].points[{k}]"),
                 format!(
-                    "the wall turns by {turn:.0} degrees here once the points within 0.1 l0 of \
-                     the line through their neighbours are dropped (a bend tighter than the \
-                     lattice can show); at most {MAX_TURN_DEGREES} are supported (ease the bend \
-                     or split it into separate walls)"
+                    "{what}; at most {MAX_TURN_DEGREES} are supported (split it into separate \
+                     walls)"
                 ),
             ));
         }
@@ -884,21 +894,6 @@ fn read_wall(t: &Table<'_>, g: f64) -> Result<(Wall, WallPlaces), SceneError> {
                     &w[1].span,
                     format!("{}[{}]", t.field("points"), k + 1),
                     "repeats the previous point (a segment of zero length)",
-                ));
-            }
-        }
-        for (k, w) in points.value.windows(3).enumerate() {
-            let (a, b) = (w[1].value - w[0].value, w[2].value - w[1].value);
-            let turn = (a.x * b.y - a.y * b.x).atan2(a.dot(&b)).to_degrees();
-            if turn.abs() > MAX_TURN_DEGREES {
-                return Err(t.src().error(
-                    &w[1].span,
-                    format!("{}[{}]", t.field("points"), k + 1),
-                    format!(
-                        "the polyline turns by {:.0} degrees here; at most {MAX_TURN_DEGREES} \
-                         are supported (split it into separate walls)",
-                        turn.abs()
-                    ),
                 ));
             }
         }

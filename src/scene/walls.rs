@@ -41,16 +41,32 @@ pub(super) struct BoundaryPoint {
     pub vertices: (usize, usize),
 }
 
-/// The first bend of a wall's thinned path sharper than `max_degrees`: the
-/// index of its vertex among those given, and the turn in degrees. Only a
-/// curve tighter than the thinning's tolerance across makes one out of gentler
-/// given bends.
-pub(super) fn thinned_bend(wall: &Wall, l0: f64, max_degrees: f64) -> Option<(usize, f64)> {
+/// A bend of a wall's thinned path sharper than `max_degrees`.
+pub(super) struct SharpBend {
+    /// Index of its vertex among those given.
+    pub vertex: usize,
+    pub degrees: f64,
+    /// Whether the bend is as given (its two neighbours kept), rather than
+    /// made by the thinning out of gentler ones (a curve, or jitter, tighter
+    /// than the thinning's tolerance).
+    pub as_given: bool,
+}
+
+/// The first bend of a wall's thinned path sharper than `max_degrees`. The
+/// layout follows the thinned path, so that is where a bend must leave room
+/// for the layers; jitter on a traced outline, dropped by the thinning,
+/// does not count.
+pub(super) fn sharp_bend(wall: &Wall, l0: f64, max_degrees: f64) -> Option<SharpBend> {
     let path = Path::of_wall(wall, l0);
     (1..path.segments()).find_map(|v| {
         let (a, b) = (path.dir[v - 1], path.dir[v]);
-        let turn = (a.x * b.y - a.y * b.x).atan2(a.dot(&b)).to_degrees();
-        (turn.abs() > max_degrees).then_some((path.given[v], turn.abs()))
+        let degrees = (a.x * b.y - a.y * b.x).atan2(a.dot(&b)).to_degrees().abs();
+        let g = &path.given;
+        (degrees > max_degrees).then(|| SharpBend {
+            vertex: g[v],
+            degrees,
+            as_given: g[v - 1] + 1 == g[v] && g[v] + 1 == g[v + 1],
+        })
     })
 }
 

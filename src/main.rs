@@ -323,7 +323,8 @@ fn check(case: &Path) -> ExitCode {
         let _ = writeln!(
             out,
             "outline    {field}: {given} points given, laid out along {kept} (the others lie \
-             within 0.1 l0 of the line through their neighbours)"
+             within {} l0 of the line through their neighbours)",
+            mps::scene::THINNING_TOLERANCE
         );
     }
     let _ = writeln!(

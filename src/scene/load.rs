@@ -399,10 +399,11 @@ fn read_scene(root: &Table<'_>) -> Result<Scene, SceneError> {
                 format!("the polyline turns by {:.0} degrees here", bend.degrees)
             } else {
                 format!(
-                    "the wall turns by {:.0} degrees here once the points within 0.1 l0 of the \
+                    "the wall turns by {:.0} degrees here once the points within {} l0 of the \
                      line through their neighbours are dropped (a bend, or jitter, tighter \
                      than the lattice can show: smooth the outline or ease the bend)",
-                    bend.degrees
+                    bend.degrees,
+                    outline::TOLERANCE
                 )
             };
             return Err(src.error(

@@ -11,6 +11,9 @@ mod outline;
 mod walls;
 
 pub use load::SceneError;
+/// How far from the line through its neighbours a traced point may lie and
+/// still be dropped from the layout, in `l0`.
+pub use outline::TOLERANCE as THINNING_TOLERANCE;
 
 use crate::particles::{Particles, Vec2};
 use crate::probes::ProbeSpec;

@@ -21,7 +21,7 @@ use std::collections::HashMap;
 
 /// Largest distance of a dropped vertex from the kept path, as a fraction of
 /// `l0`: a tenth of a spacing, well below what the lattice resolves.
-pub(super) const TOLERANCE: f64 = 0.1;
+pub const TOLERANCE: f64 = 0.1;
 
 /// Indices of the vertices of the open polyline `points` to keep, in order:
 /// both ends, and every vertex farther than `tolerance` \[m\] from the

@@ -159,11 +159,11 @@ pub(super) fn thinning(scene: &Scene) -> Vec<(String, usize, usize)> {
     let l0 = scene.spacing;
     let mut out = Vec::new();
     for (r, region) in scene.regions.iter().enumerate() {
-        if let Shape::Polygon { points } = &region.shape {
-            let kept = outline::kept_polygon_vertices(points, outline::TOLERANCE * l0);
-            if kept.len() < points.len() {
-                out.push((format!("fluid[{r}].points"), points.len(), kept.len()));
-            }
+        if let (Shape::Polygon { points }, Shape::Polygon { points: kept }) =
+            (&region.shape, thinned(&region.shape, l0))
+            && kept.len() < points.len()
+        {
+            out.push((format!("fluid[{r}].points"), points.len(), kept.len()));
         }
     }
     for (w, wall) in scene.walls.iter().enumerate() {

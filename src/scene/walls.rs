@@ -59,8 +59,7 @@ pub(super) struct SharpBend {
 pub(super) fn sharp_bend(wall: &Wall, l0: f64, max_degrees: f64) -> Option<SharpBend> {
     let path = Path::of_wall(wall, l0);
     (1..path.segments()).find_map(|v| {
-        let (a, b) = (path.dir[v - 1], path.dir[v]);
-        let degrees = (a.x * b.y - a.y * b.x).atan2(a.dot(&b)).to_degrees().abs();
+        let degrees = path.bend_degrees(v).abs();
         let g = &path.given;
         (degrees > max_degrees).then(|| SharpBend {
             vertex: g[v],
@@ -149,6 +148,13 @@ impl Path {
         }
     }
 
+    /// How far the path turns at interior vertex `v`, in degrees (positive
+    /// towards the fluid, on the left).
+    fn bend_degrees(&self, v: usize) -> f64 {
+        let (a, b) = (self.dir[v - 1], self.dir[v]);
+        (a.x * b.y - a.y * b.x).atan2(a.dot(&b)).to_degrees()
+    }
+
     /// The pieces a wall's layers are laid along, as segment ranges
     /// `(first, end)`: cut at every vertex but where two segments shorter
     /// than [`SMOOTH_SEGMENT`]` l0` meet at a bend of at most
@@ -156,9 +162,7 @@ impl Path {
     fn pieces(&self, l0: f64) -> Vec<(usize, usize)> {
         let short = |s: usize| (self.points[s + 1] - self.points[s]).norm() < SMOOTH_SEGMENT * l0;
         let smooth = |v: usize| {
-            let (a, b) = (self.dir[v - 1], self.dir[v]);
-            let turn = (a.x * b.y - a.y * b.x).atan2(a.dot(&b)).to_degrees();
-            short(v - 1) && short(v) && turn.abs() <= SMOOTH_TURN_DEGREES
+            short(v - 1) && short(v) && self.bend_degrees(v).abs() <= SMOOTH_TURN_DEGREES
         };
         let mut pieces = Vec::new();
         let mut first = 0;

@@ -319,12 +319,16 @@ fn check(case: &Path) -> ExitCode {
     ] {
         let _ = writeln!(out, "  {:<8} {}", kind.name(), p.count(kind));
     }
-    for (field, given, kept) in scene.thinned_outlines() {
+    for o in scene.thinned_outlines() {
         let _ = writeln!(
             out,
-            "outline    {field}: {given} points given, laid out along {kept} (the others lie \
-             within {} l0 of the line through their neighbours)",
-            mps::scene::THINNING_TOLERANCE
+            "outline    {}: {} points given, laid out along {} (the others lie within {} m, \
+             {:.3} l0, of the line through their neighbours)",
+            o.field,
+            o.given,
+            o.kept,
+            o.tolerance,
+            o.tolerance / scene.spacing
         );
     }
     let _ = writeln!(

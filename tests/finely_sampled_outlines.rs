@@ -17,6 +17,15 @@ fn toml_points(points: &[[f64; 2]]) -> String {
     format!("[{}]", pairs.join(", "))
 }
 
+/// The scene's thinned outlines: field, points given, points kept.
+fn thinned(scene: &Scene) -> Vec<(String, usize, usize)> {
+    scene
+        .thinned_outlines()
+        .into_iter()
+        .map(|o| (o.field, o.given, o.kept))
+        .collect()
+}
+
 /// `corners` with `per_piece` points on each straight piece between them.
 fn sampled(corners: &[[f64; 2]], per_piece: usize, closed: bool) -> Vec<[f64; 2]> {
     let mut ends: Vec<[f64; 2]> = corners.to_vec();
@@ -55,9 +64,9 @@ fn a_bed_and_a_water_outline_sampled_finely_are_laid_out_as_their_corners() {
 
     let coarse = Scene::parse(&text, Path::new("breaking_wave.toml")).unwrap();
     let fine = Scene::parse(&fine, Path::new("fine.toml")).unwrap();
-    assert_eq!(coarse.thinned_outlines(), vec![]);
+    assert_eq!(thinned(&coarse), vec![]);
     assert_eq!(
-        fine.thinned_outlines(),
+        thinned(&fine),
         vec![
             ("fluid[0].points".to_string(), 8000, 4),
             ("wall[1].points".to_string(), 6001, 4)
@@ -90,7 +99,7 @@ fn jitter_under_a_tenth_of_a_spacing_is_dropped_not_refused() {
     let coarse = Scene::parse(&text, Path::new("breaking_wave.toml")).unwrap();
     let jittery = Scene::parse(&jittery, Path::new("jittery.toml")).unwrap();
     assert_eq!(
-        jittery.thinned_outlines(),
+        thinned(&jittery),
         vec![("wall[1].points".to_string(), n + 3, 4)]
     );
     // The kept path is the bed's within the tolerance (a traced point next
@@ -146,7 +155,7 @@ dummy_layers = 2
         points = toml_points(&bowl)
     );
     let scene = Scene::parse(&text, Path::new("bowl.toml")).unwrap();
-    let thinned = scene.thinned_outlines();
+    let thinned = thinned(&scene);
     assert_eq!(thinned.len(), 1);
     let (field, given, kept) = &thinned[0];
     assert_eq!((field.as_str(), *given), ("wall[0].points", n + 1));
@@ -271,4 +280,107 @@ at = [0.0619, -0.0619]
         fastest <= limit,
         "a particle at {fastest} m/s (bound {limit:.4})"
     );
+}
+
+#[test]
+fn a_measured_bed_noisier_than_a_tenth_of_a_spacing_is_laid_smooth_with_thinning() {
+    // The breaking wave's bed as a survey might give it: a point every 1 mm
+    // (l0 / 2), each off the bed by up to +-0.5 mm (l0 / 4; a golden-ratio
+    // sequence, spread evenly over that range), the corners exact. With the
+    // default thinning (0.1 l0) most points stay and the wall follows the
+    // noise; `thinning = 0.002` (1 l0, more than the noise's 1 mm from peak
+    // to peak) lays it out along a few of the given points.
+    let text = std::fs::read_to_string("cases/breaking_wave.toml").expect("the scene");
+    let bed: [[f64; 2]; 4] = [[-0.06, 0.0], [0.2, 0.0], [1.5, 0.13], [1.5, 0.2]];
+    let mut surveyed = Vec::new();
+    for piece in bed[..3].windows(2) {
+        let (a, b) = (piece[0], piece[1]);
+        let n = ((b[0] - a[0]).hypot(b[1] - a[1]) / 0.001).round() as usize;
+        for k in 0..n {
+            let t = k as f64 / n as f64;
+            let noise = if k == 0 {
+                0.0
+            } else {
+                ((k as f64 * 0.618_033_988_749_895).fract() - 0.5) * 1e-3
+            };
+            surveyed.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]) + noise]);
+        }
+    }
+    surveyed.extend_from_slice(&bed[2..]);
+    let noisy = text.replace(&toml_points(&bed), &toml_points(&surveyed));
+    let smoothed = text.replace(
+        &toml_points(&bed),
+        &format!("{}\nthinning = 0.002", toml_points(&surveyed)),
+    );
+    let plain = Scene::parse(&text, Path::new("breaking_wave.toml")).unwrap();
+    let noisy = Scene::parse(&noisy, Path::new("noisy.toml")).unwrap();
+    let smoothed = Scene::parse(&smoothed, Path::new("smoothed.toml")).unwrap();
+    let l0 = plain.spacing;
+    let given = surveyed.len();
+    let [(_, _, kept_noisy)] = thinned(&noisy)[..] else {
+        panic!("one thinned outline: {:?}", thinned(&noisy));
+    };
+    assert_eq!(
+        thinned(&smoothed),
+        vec![("wall[1].points".to_string(), given, 5)]
+    );
+    assert!(kept_noisy > given / 2, "{kept_noisy} of {given} kept");
+    assert_eq!(smoothed.thinned_outlines()[0].tolerance, 0.002);
+
+    // Each wall particle of the bed against the layer it should sit on,
+    // (m - 1/2) l0 from the plain bed for layer m: the largest miss and the
+    // wall particles in all.
+    let layer_miss = |scene: &Scene| {
+        let p = scene.build_particles().unwrap();
+        let miss = (0..p.len())
+            .filter(|&i| p.kind[i] == Kind::Wall)
+            // The bed's, not the paddle's (x < 0) or the far end's.
+            .filter(|&i| p.position[i].x > 0.01 && p.position[i].x < 1.45)
+            .map(|i| {
+                let d = distance_to_polyline(&bed, [p.position[i].x, p.position[i].y]) / l0;
+                (d - 0.5).abs().min((d - 1.5).abs())
+            })
+            .fold(0.0, f64::max);
+        (miss, p.count(Kind::Wall))
+    };
+    let (plain_miss, plain_walls) = layer_miss(&plain);
+    let (noisy_miss, noisy_walls) = layer_miss(&noisy);
+    let (smooth_miss, smooth_walls) = layer_miss(&smoothed);
+    eprintln!(
+        "largest miss of a layer [l0] and wall particles: plain {plain_miss:.3}, {plain_walls}; \
+         noisy {noisy_miss:.3}, {noisy_walls} ({kept_noisy} of {given} points kept); thinned \
+         {smooth_miss:.3}, {smooth_walls}"
+    );
+    assert!(
+        plain_miss < 0.01,
+        "plain bed: a wall particle {plain_miss} l0 off its layer"
+    );
+    // Laid along the noise: a jagged wall, off by more than the noise (a
+    // corner at every bend), with a tenth more particles at least.
+    assert!(noisy_miss > 0.25, "noisy bed: {noisy_miss} l0");
+    assert!(
+        noisy_walls > plain_walls * 11 / 10,
+        "{noisy_walls} against {plain_walls}"
+    );
+    // Thinned: the kept points are given points, within the noise of the
+    // bed, and so is the wall laid through them.
+    assert!(smooth_miss <= 0.25, "smoothed bed: {smooth_miss} l0");
+    assert!(
+        smooth_walls.abs_diff(plain_walls) <= plain_walls / 100,
+        "{smooth_walls} against {plain_walls}"
+    );
+}
+
+/// Distance from `p` to the polyline through `points` \[m\].
+fn distance_to_polyline(points: &[[f64; 2]], p: [f64; 2]) -> f64 {
+    points
+        .windows(2)
+        .map(|w| {
+            let (a, b) = (w[0], w[1]);
+            let (ab, ap) = ([b[0] - a[0], b[1] - a[1]], [p[0] - a[0], p[1] - a[1]]);
+            let t =
+                ((ab[0] * ap[0] + ab[1] * ap[1]) / (ab[0] * ab[0] + ab[1] * ab[1])).clamp(0.0, 1.0);
+            (ap[0] - t * ab[0]).hypot(ap[1] - t * ab[1])
+        })
+        .fold(f64::INFINITY, f64::min)
 }

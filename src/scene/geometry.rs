@@ -19,7 +19,9 @@
 
 use super::outline::{self, closest_on_segment};
 use super::walls::{self, Path};
-use super::{Aabb, Operation, Phase, Scene, SceneError, Shape, WallGeometry};
+use super::{
+    Aabb, Operation, Phase, Region, Scene, SceneError, Shape, ThinnedOutline, WallGeometry,
+};
 use crate::particles::{Kind, Particles, Vec2};
 
 /// Most particles a scene may have (estimated before anything is allocated).
@@ -140,11 +142,13 @@ pub(super) fn estimate_particles(scene: &Scene) -> f64 {
     fluid + walls
 }
 
-/// A shape as the layout uses it: a polygon thinned, others as they are.
-fn thinned(shape: &Shape, l0: f64) -> Shape {
-    match shape {
+/// A region's shape as the layout uses it: a polygon thinned, others as
+/// they are.
+pub(super) fn thinned(region: &Region, l0: f64) -> Shape {
+    match &region.shape {
         Shape::Polygon { points } => {
-            let kept = outline::kept_polygon_vertices(points, outline::TOLERANCE * l0);
+            let kept =
+                outline::kept_polygon_vertices(points, outline::tolerance(region.thinning, l0));
             Shape::Polygon {
                 points: kept.iter().map(|&k| points[k]).collect(),
             }
@@ -155,22 +159,32 @@ fn thinned(shape: &Shape, l0: f64) -> Shape {
 
 /// The walls and polygons whose layout drops some of their vertices: the
 /// scene field, and how many vertices were given and kept.
-pub(super) fn thinning(scene: &Scene) -> Vec<(String, usize, usize)> {
+pub(super) fn thinning(scene: &Scene) -> Vec<ThinnedOutline> {
     let l0 = scene.spacing;
     let mut out = Vec::new();
     for (r, region) in scene.regions.iter().enumerate() {
         if let (Shape::Polygon { points }, Shape::Polygon { points: kept }) =
-            (&region.shape, thinned(&region.shape, l0))
+            (&region.shape, thinned(region, l0))
             && kept.len() < points.len()
         {
-            out.push((format!("fluid[{r}].points"), points.len(), kept.len()));
+            out.push(ThinnedOutline {
+                field: format!("fluid[{r}].points"),
+                given: points.len(),
+                kept: kept.len(),
+                tolerance: outline::tolerance(region.thinning, l0),
+            });
         }
     }
     for (w, wall) in scene.walls.iter().enumerate() {
         if let WallGeometry::Polyline { points } = &wall.geometry {
             let kept = Path::of_wall(wall, l0).points.len();
             if kept < points.len() {
-                out.push((format!("wall[{w}].points"), points.len(), kept));
+                out.push(ThinnedOutline {
+                    field: format!("wall[{w}].points"),
+                    given: points.len(),
+                    kept,
+                    tolerance: outline::tolerance(wall.thinning, l0),
+                });
             }
         }
     }
@@ -239,11 +253,7 @@ pub(super) fn fluid_points(scene: &Scene) -> Result<Vec<(Vec2, Vec2, Phase)>, La
     let near = 0.5 * l0 - tol;
     let paths: Vec<Path> = scene.walls.iter().map(|w| Path::of_wall(w, l0)).collect();
     let clipped_by = |p: Vec2| paths.iter().position(|w| w.clips(p, near));
-    let shapes: Vec<Shape> = scene
-        .regions
-        .iter()
-        .map(|r| thinned(&r.shape, l0))
-        .collect();
+    let shapes: Vec<Shape> = scene.regions.iter().map(|r| thinned(r, l0)).collect();
     let lattice =
         |i: i64, j: i64| scene.origin + Vec2::new((i as f64 + 0.5) * l0, (j as f64 + 0.5) * l0);
     let mut out = Vec::new();
@@ -308,6 +318,7 @@ pub(super) mod tests {
             operation,
             shape: Shape::Rectangle { min, max },
             velocity: Vec2::zeros(),
+            thinning: None,
         }
     }
 
@@ -317,6 +328,7 @@ pub(super) mod tests {
             layers: 2,
             dummy_layers: 2,
             motion: None,
+            thinning: None,
         }
     }
 
@@ -393,6 +405,7 @@ pub(super) mod tests {
             layers: 2,
             dummy_layers: 2,
             motion: None,
+            thinning: None,
         };
         let above = rect(v(0.0, 0.1), v(0.2, 0.2), Operation::Add);
         let below = rect(v(0.0, 0.0), v(0.2, 0.1), Operation::Add);
@@ -464,6 +477,7 @@ pub(super) mod tests {
                 radius: 0.2,
             },
             velocity: Vec2::zeros(),
+            thinning: None,
         };
         let s = scene(l0, vec![circle], vec![]);
         let n = fluid_points(&s).unwrap().len() as f64;
@@ -478,6 +492,7 @@ pub(super) mod tests {
                 points: vec![v(0.0, 0.0), v(0.1, 0.0), v(0.0, 0.1)],
             },
             velocity: Vec2::zeros(),
+            thinning: None,
         };
         let s = scene(l0, vec![triangle], vec![]);
         let fluid = fluid_points(&s).unwrap();

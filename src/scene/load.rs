@@ -391,6 +391,37 @@ fn read_scene(root: &Table<'_>) -> Result<Scene, SceneError> {
     }
     geometry::check_estimate(&scene)
         .map_err(|p| src.error(&spacing.span, p.field(), p.message(scene.spacing)))?;
+    // A polygon thinned past its own width is no region: too few points,
+    // no area, or edges that cross.
+    for (r, region) in scene.regions.iter().enumerate() {
+        let Shape::Polygon { points } = geometry::thinned(region, scene.spacing) else {
+            continue;
+        };
+        if let Some(fault) = outline::polygon_fault(&points) {
+            let key = if region.thinning.is_some() {
+                "thinning"
+            } else {
+                "points"
+            };
+            return Err(src.error(
+                &fluid_tables[r].place(key),
+                format!("fluid[{r}].{key}"),
+                format!(
+                    "with the points within {} of the line through their neighbours dropped, \
+                     the polygon {}: a region thinner than that; give a smaller `thinning`",
+                    tolerance_text(region.thinning, scene.spacing),
+                    match fault {
+                        outline::PolygonFault::TooFewPoints(k) => format!("keeps {k} points"),
+                        outline::PolygonFault::ZeroArea => "has no area left".to_string(),
+                        outline::PolygonFault::Crossing(a, b) => format!(
+                            "crosses itself (kept edges {a} and {b}, edge k running from kept \
+                             point k to the next)"
+                        ),
+                    }
+                ),
+            ));
+        }
+    }
     // Bends are checked on the path the layout follows, the thinned one.
     for (w, wall) in scene.walls.iter().enumerate() {
         if let Some(bend) = walls::sharp_bend(wall, scene.spacing, MAX_TURN_DEGREES) {
@@ -399,11 +430,12 @@ fn read_scene(root: &Table<'_>) -> Result<Scene, SceneError> {
                 format!("the polyline turns by {:.0} degrees here", bend.degrees)
             } else {
                 format!(
-                    "the wall turns by {:.0} degrees here once the points within {} l0 of the \
+                    "the wall turns by {:.0} degrees here once the points within {} of the \
                      line through their neighbours are dropped (a bend, or jitter, tighter \
-                     than the lattice can show: smooth the outline or ease the bend)",
+                     than the lattice can show: smooth the outline or ease the bend; a larger \
+                     `thinning` drops jitter)",
                     bend.degrees,
-                    outline::TOLERANCE
+                    tolerance_text(wall.thinning, scene.spacing),
                 )
             };
             return Err(src.error(
@@ -704,7 +736,7 @@ fn read_region(t: &Table<'_>, domain: &Aabb) -> Result<Region, SceneError> {
     let own: &[&str] = match shape_name {
         "rectangle" => &["min", "max"],
         "circle" => &["center", "radius"],
-        _ => &["points"],
+        _ => &["points", "thinning"],
     };
     let allowed: Vec<&str> = COMMON.iter().chain(own).copied().collect();
     t.check_keys(
@@ -769,16 +801,6 @@ fn read_region(t: &Table<'_>, domain: &Aabb) -> Result<Region, SceneError> {
         }
         _ => {
             let points = t.req_points("points", "vertices [[x, y], ...] in m")?;
-            if points.value.len() < 3 {
-                return Err(t.src().error(
-                    &points.span,
-                    t.field("points"),
-                    format!(
-                        "a polygon needs at least 3 points, got {}",
-                        points.value.len()
-                    ),
-                ));
-            }
             for (k, p) in points.value.iter().enumerate() {
                 check_inside(
                     t,
@@ -789,32 +811,10 @@ fn read_region(t: &Table<'_>, domain: &Aabb) -> Result<Region, SceneError> {
                 )?;
             }
             let vertices: Vec<Vec2> = points.value.iter().map(|p| p.value).collect();
-            let n = vertices.len();
-            let twice_area: f64 = (0..n)
-                .map(|k| {
-                    let (a, b) = (vertices[k], vertices[(k + 1) % n]);
-                    a.x * b.y - a.y * b.x
-                })
-                .sum();
-            if twice_area.abs()
-                <= f64::EPSILON * vertices.iter().map(|p| p.norm_squared()).sum::<f64>()
-            {
-                return Err(t.src().error(
-                    &points.span,
-                    t.field("points"),
-                    "the polygon has zero area (its points are collinear, or its edges cross \
-                     so that its parts cancel)",
-                ));
-            }
-            if let Some((a, b)) = outline::crossing_edges(&vertices) {
-                return Err(t.src().error(
-                    &points.span,
-                    t.field("points"),
-                    format!(
-                        "the polygon's edges {a} and {b} cross (edge k runs from point k to \
-                         the next): a region's outline must not cross itself"
-                    ),
-                ));
+            if let Some(fault) = outline::polygon_fault(&vertices) {
+                return Err(t
+                    .src()
+                    .error(&points.span, t.field("points"), fault.describe()));
             }
             Shape::Polygon { points: vertices }
         }
@@ -824,7 +824,33 @@ fn read_region(t: &Table<'_>, domain: &Aabb) -> Result<Region, SceneError> {
         operation,
         shape,
         velocity,
+        thinning: read_thinning(t)?,
     })
+}
+
+/// The thinning tolerance of an outline whose key is `given`, for a
+/// message: "0.0001 m (0.05 l0)", or "0.1 l0" for the default.
+fn tolerance_text(given: Option<f64>, l0: f64) -> String {
+    match given {
+        Some(d) => format!("{} m ({} l0)", num(d), num(d / l0)),
+        None => format!("{} l0", outline::TOLERANCE),
+    }
+}
+
+/// An outline's `thinning` \[m\], if given: zero or positive.
+fn read_thinning(t: &Table<'_>) -> Result<Option<f64>, SceneError> {
+    match t.f64("thinning")? {
+        Some(d) if d.value < 0.0 => Err(t.src().error(
+            &d.span,
+            t.field("thinning"),
+            format!(
+                "must be zero or positive (the largest distance in m of a dropped point from \
+                 the outline laid out; 0 keeps every point), got {}",
+                num(d.value)
+            ),
+        )),
+        d => Ok(d.map(|d| d.value)),
+    }
 }
 
 fn read_wall(t: &Table<'_>, g: f64) -> Result<(Wall, WallPlaces), SceneError> {
@@ -841,7 +867,7 @@ fn read_wall(t: &Table<'_>, g: f64) -> Result<(Wall, WallPlaces), SceneError> {
     let own: &[&str] = if kind == "tank" {
         &["min", "max"]
     } else {
-        &["points"]
+        &["points", "thinning"]
     };
     let allowed: Vec<&str> = COMMON.iter().chain(own).copied().collect();
     t.check_keys(&allowed, &format!("a {kind} [[wall]]"), misplaced)?;
@@ -910,6 +936,7 @@ fn read_wall(t: &Table<'_>, g: f64) -> Result<(Wall, WallPlaces), SceneError> {
             layers,
             dummy_layers,
             motion,
+            thinning: read_thinning(t)?,
         },
         places,
     ))

@@ -136,6 +136,10 @@ pub struct Region {
     pub shape: Shape,
     /// Initial velocity \[m/s\].
     pub velocity: Vec2,
+    /// A polygon's `thinning` \[m\]: vertices within it of the line through
+    /// the kept ones around them are dropped from the layout. `None` for
+    /// [`THINNING_TOLERANCE`] `· l0`.
+    pub thinning: Option<f64>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -164,6 +168,8 @@ pub struct Wall {
     pub dummy_layers: usize,
     /// `None` for a fixed wall.
     pub motion: Option<WallMotion>,
+    /// A polyline's `thinning` \[m\], as [`Region::thinning`].
+    pub thinning: Option<f64>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -173,6 +179,19 @@ pub enum WallGeometry {
     /// A polyline; the solid lies on the right-hand side when walking from the
     /// first point to the last (a left-to-right line has its solid below).
     Polyline { points: Vec<Vec2> },
+}
+
+/// An outline laid out along fewer of its points than given
+/// ([`Scene::thinned_outlines`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ThinnedOutline {
+    /// The scene field of the points, as `wall[1].points`.
+    pub field: String,
+    /// Points given, and points the layout follows.
+    pub given: usize,
+    pub kept: usize,
+    /// The largest distance \[m\] of a dropped point from the kept outline.
+    pub tolerance: f64,
 }
 
 /// `[output]`: what a run writes and when.
@@ -204,9 +223,9 @@ impl Scene {
     }
 
     /// The walls and polygons laid out along fewer vertices than given (those
-    /// within a tenth of `l0` of the line through their neighbours are
-    /// dropped): the scene field, the vertices given and the vertices kept.
-    pub fn thinned_outlines(&self) -> Vec<(String, usize, usize)> {
+    /// within their thinning tolerance of the line through their neighbours
+    /// are dropped), in scene order.
+    pub fn thinned_outlines(&self) -> Vec<ThinnedOutline> {
         geometry::thinning(self)
     }
 

@@ -15,6 +15,9 @@
 //! of the line through the vertices kept around them (Douglas & Peucker,
 //! 1973): the kept path is nowhere farther than that from the given one, and
 //! a scene whose vertices are all real corners is laid out exactly as given.
+//! An outline's `thinning` key sets that distance in metres instead: larger
+//! for a measured outline whose noise exceeds a tenth of `l0`, 0 to lay it
+//! along every point.
 
 use crate::particles::Vec2;
 use std::collections::HashMap;
@@ -22,6 +25,13 @@ use std::collections::HashMap;
 /// Largest distance of a dropped vertex from the kept path, as a fraction of
 /// `l0`: a tenth of a spacing, well below what the lattice resolves.
 pub const TOLERANCE: f64 = 0.1;
+
+/// The largest distance \[m\] of a dropped vertex from the outline laid
+/// out, for an outline whose `thinning` key is `given` \[m\]: the key, or
+/// [`TOLERANCE`]` · l0` without it.
+pub(super) fn tolerance(given: Option<f64>, l0: f64) -> f64 {
+    given.unwrap_or(TOLERANCE * l0)
+}
 
 /// Indices of the vertices of the open polyline `points` to keep, in order:
 /// both ends, and every vertex farther than `tolerance` \[m\] from the
@@ -64,6 +74,52 @@ pub(super) fn kept_polygon_vertices(points: &[Vec2], tolerance: f64) -> Vec<usiz
     let mut kept = kept_vertices(&ring, tolerance);
     kept.retain(|&k| k < n);
     kept
+}
+
+/// What keeps a polygon from being laid out as a region.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) enum PolygonFault {
+    /// Fewer than three points (how many).
+    TooFewPoints(usize),
+    /// Collinear points, or edges crossing so that the parts cancel.
+    ZeroArea,
+    /// Edges `i` and `j` cross ([`crossing_edges`]).
+    Crossing(usize, usize),
+}
+
+impl PolygonFault {
+    /// The fault in a sentence, for a scene message.
+    pub(super) fn describe(self) -> String {
+        match self {
+            PolygonFault::TooFewPoints(n) => format!("a polygon needs at least 3 points, got {n}"),
+            PolygonFault::ZeroArea => "the polygon has zero area (its points are collinear, or \
+                                      its edges cross so that its parts cancel)"
+                .to_string(),
+            PolygonFault::Crossing(a, b) => format!(
+                "the polygon's edges {a} and {b} cross (edge k runs from point k to the next): \
+                 a region's outline must not cross itself"
+            ),
+        }
+    }
+}
+
+/// The first fault of the polygon `vertices`, if any, in the order of
+/// [`PolygonFault`]'s variants.
+pub(super) fn polygon_fault(vertices: &[Vec2]) -> Option<PolygonFault> {
+    let n = vertices.len();
+    if n < 3 {
+        return Some(PolygonFault::TooFewPoints(n));
+    }
+    let twice_area: f64 = (0..n)
+        .map(|k| {
+            let (a, b) = (vertices[k], vertices[(k + 1) % n]);
+            a.x * b.y - a.y * b.x
+        })
+        .sum();
+    if twice_area.abs() <= f64::EPSILON * vertices.iter().map(|p| p.norm_squared()).sum::<f64>() {
+        return Some(PolygonFault::ZeroArea);
+    }
+    crossing_edges(vertices).map(|(a, b)| PolygonFault::Crossing(a, b))
 }
 
 /// The first pair `(i, j)`, `i < j`, of a polygon's edges that cross each

@@ -104,7 +104,7 @@ impl Path {
     /// A wall's polyline, thinned as the layout uses it.
     pub(super) fn of_wall(wall: &Wall, l0: f64) -> Path {
         let all = wall_polyline(wall);
-        let given = outline::kept_vertices(&all, outline::TOLERANCE * l0);
+        let given = outline::kept_vertices(&all, outline::tolerance(wall.thinning, l0));
         Path::through(given.iter().map(|&k| all[k]).collect(), given)
     }
 
@@ -470,6 +470,7 @@ mod tests {
             layers: 2,
             dummy_layers: 2,
             motion: None,
+            thinning: None,
         }
     }
 

@@ -414,6 +414,13 @@ impl Default for GasSettings {
 /// the first pressure solve).
 pub const MAX_DENSITY: f64 = 1e5;
 
+/// Largest accepted artificial compressibility α \[1/Pa\]: with α =
+/// 1/(ρ c²), water (ρ = 1000 kg/m³) would have a sound speed of 1 m/s,
+/// slower than the flows these scenes model. Above it the α ρ/Δt² term
+/// swamps the Laplacian and the pressure no longer holds the volume: a
+/// unit mistake, not a setting.
+pub const MAX_COMPRESSIBILITY: f64 = 1e-3;
+
 impl GasSettings {
     /// Checks ranges; on failure returns the offending field name and why.
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
@@ -550,6 +557,17 @@ impl SolverSettings {
         }
         if !(self.compressibility >= 0.0 && self.compressibility.is_finite()) {
             return Err(("compressibility", "must be zero or positive".into()));
+        }
+        if self.compressibility > MAX_COMPRESSIBILITY {
+            return Err((
+                "compressibility",
+                format!(
+                    "must be at most {MAX_COMPRESSIBILITY:e} 1/Pa, got {:e}: it is 1/(rho c^2), \
+                     and {MAX_COMPRESSIBILITY:e} already gives water a sound speed c of 1 m/s, \
+                     slower than the flow (water's own is about 4.6e-10 1/Pa)",
+                    self.compressibility
+                ),
+            ));
         }
         if !(self.collision_distance >= 0.0 && self.collision_distance < 1.0) {
             return Err(("collision_distance", "must lie in [0, 1) l0".into()));

@@ -81,6 +81,9 @@ fn threads_parser() -> clap::builder::RangedI64ValueParser<u16> {
 /// The scene the explorer opens without a CASE argument.
 const DEFAULT_SCENE: &str = "cases/breaking_wave.toml";
 
+/// [`DEFAULT_SCENE`] as it was when mps was built, for a folder without it.
+const DEFAULT_SCENE_TEXT: &str = include_str!("../cases/breaking_wave.toml");
+
 #[derive(Subcommand)]
 enum Command {
     /// Run a scene headless, writing diagnostics and VTK frames.
@@ -88,6 +91,9 @@ enum Command {
     /// SIGINT (Ctrl-C), SIGTERM or SIGHUP stop the run after the current
     /// step with a checkpoint in the output folder (exit code 4); resume it
     /// with `mps run --resume DIR`.
+    #[command(
+        override_usage = "mps run [OPTIONS] <CASE>\n       mps run --resume <DIR> [--until <UNTIL>] [--threads <THREADS>] [--checkpoint-every <DT>]"
+    )]
     Run {
         /// Scene file (TOML); not with --resume.
         #[arg(required_unless_present = "resume")]
@@ -345,18 +351,30 @@ fn check(case: &Path) -> ExitCode {
         let _ = writeln!(
             out,
             "settling   {} s before t = 0, relaxation {} s (not run by check)",
-            scene.settle.time, scene.settle.relaxation
+            seconds(scene.settle.time),
+            seconds(scene.settle.relaxation)
         );
     }
     let _ = writeln!(out, "first dt   {:.3e} s", solver.next_time_step());
     let _ = writeln!(
         out,
         "end time   {} s, diagnostics every {} s",
-        scene.output.end_time, scene.output.interval
+        seconds(scene.output.end_time),
+        seconds(scene.output.interval)
     );
     let _ = writeln!(out, "probes     {}", scene.probes.len());
     let _ = std::io::stdout().write_all(&out);
     ExitCode::SUCCESS
+}
+
+/// A time as given, in exponent form far from seconds (below 1e-4 s or from
+/// 1e6 s on), so that none prints as hundreds of digits.
+fn seconds(t: f64) -> String {
+    if t != 0.0 && !(1e-4..1e6).contains(&t.abs()) {
+        format!("{t:e}")
+    } else {
+        format!("{t}")
+    }
 }
 
 fn run(job: Job, checkpoint_every: Option<f64>, threads: Option<usize>) -> ExitCode {
@@ -433,8 +451,19 @@ fn run(job: Job, checkpoint_every: Option<f64>, threads: Option<usize>) -> ExitC
     }
     match result {
         Ok(summary) => {
+            // The run's wall time counts from t = 0 (and over the sessions
+            // before a resume), as the CSV's wall_s does; this process also
+            // laid out the scene and settled it, which the progress lines
+            // count.
+            let process = started.elapsed().as_secs_f64();
+            let this_process = match &job {
+                Job::Fresh { .. } => {
+                    format!("{process:.1} s in all with the layout and any settling")
+                }
+                Job::Resume { .. } => format!("{process:.1} s in this session"),
+            };
             say(&format!(
-                "mps: done: t = {:.4} s in {} steps, {:.1} s wall ({:.3e} particle-steps/s), {} frames in {}",
+                "mps: done: t = {:.4} s in {} steps, {:.1} s wall from t = 0 ({:.3e} particle-steps/s; {this_process}), {} frames in {}",
                 summary.time,
                 summary.steps,
                 summary.wall_seconds,
@@ -475,11 +504,19 @@ fn explore(args: ExploreArgs) -> ExitCode {
             Err(e) => return fail(2, &e.to_string()),
         },
         None => {
-            let case = args
-                .case
-                .clone()
-                .unwrap_or_else(|| PathBuf::from(DEFAULT_SCENE));
-            match Scene::load(&case) {
+            let loaded = match &args.case {
+                Some(case) => Scene::load(case),
+                None if Path::new(DEFAULT_SCENE).is_file() => Scene::load(Path::new(DEFAULT_SCENE)),
+                // Away from the repository (an installed binary), the copy
+                // built into it: the default scene opens from any folder.
+                None => {
+                    say(&format!(
+                        "mps: no {DEFAULT_SCENE} here; opening the copy built into mps"
+                    ));
+                    Scene::parse(DEFAULT_SCENE_TEXT, Path::new(DEFAULT_SCENE))
+                }
+            };
+            match loaded {
                 Ok(s) => (s, None),
                 Err(e) => return fail(2, &e.to_string()),
             }

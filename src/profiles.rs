@@ -74,6 +74,10 @@ impl ProfileSpec {
     }
 }
 
+/// How a profile file starts: what tells a run's profiles from a user's
+/// own CSV files in the same folder.
+pub const FILE_START: &str = "# velocity profile ";
+
 /// Writes one sampled profile as CSV (`y_m,u_m_s,v_m_s,particles`) after a
 /// comment line saying where and when it was taken.
 pub fn write(
@@ -87,8 +91,8 @@ pub fn write(
     write_atomically(path, |w: &mut dyn Write| {
         writeln!(
             w,
-            "# velocity profile {} at x = {} m (liquid within {} m), requested t = {} s, \
-             sampled at t = {} s (step {step})",
+            "{FILE_START}{} at x = {} m (liquid within {} m), requested t = {} s, sampled at \
+             t = {} s (step {step})",
             spec.name, spec.x, spec.half_width, requested, time
         )?;
         writeln!(w, "y_m,u_m_s,v_m_s,particles")?;

@@ -22,7 +22,8 @@ use crate::particles::Kind;
 use crate::probes::ProbeSet;
 use crate::profiles::{self, ProfileSpec};
 use crate::scene::{Scene, SceneError};
-use crate::solver::{Solver, SolverError};
+use crate::solver::{Solver, SolverError, TimeStepLimit};
+use std::io::ErrorKind;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -228,8 +229,11 @@ impl Recorder {
         }
         csv.truncate(progress.csv_rows as usize);
         csv.flush().map_err(io_error(&csv_path))?;
-        pvd.truncate(progress.pvd_entries as usize)
-            .map_err(io_error(&pvd_path))?;
+        // A run without frames has no collection, and gets none here.
+        if pvd_path.exists() {
+            pvd.truncate(progress.pvd_entries as usize)
+                .map_err(io_error(&pvd_path))?;
+        }
         remove_frames_from(&out.join("frames"), progress.frames)?;
         recorder.csv = csv;
         recorder.pvd = pvd;
@@ -405,10 +409,15 @@ pub fn prepare_output(out: &Path, overwrite: bool) -> Result<(), RunError> {
 /// removed does not leave the earlier run half deleted.
 fn replace_earlier(out: &Path, earlier: &[PathBuf]) -> Result<(), RunError> {
     let aside = out.join(format!(".replaced-{}", std::process::id()));
-    std::fs::create_dir(&aside).map_err(io_error(&aside))?;
+    for sub in ["", "frames", "profiles"] {
+        let dir = aside.join(sub);
+        std::fs::create_dir_all(&dir).map_err(io_error(&dir))?;
+    }
     let mut moved: Vec<(&PathBuf, PathBuf)> = Vec::new();
     for path in earlier {
-        let to = aside.join(path.file_name().unwrap_or_default());
+        // Kept under the same relative path, so that `frames/x` and
+        // `profiles/x` cannot meet.
+        let to = aside.join(path.strip_prefix(out).unwrap_or(path));
         if let Err(e) = std::fs::rename(path, &to) {
             for (from, to) in moved.iter().rev() {
                 let _ = std::fs::rename(to, from);
@@ -423,7 +432,9 @@ fn replace_earlier(out: &Path, earlier: &[PathBuf]) -> Result<(), RunError> {
 
 /// The files of an earlier run in `out`, to be replaced (with `overwrite`),
 /// or the refusal to mix with them: checked before a run settles, which
-/// can take minutes, and again when its output is made.
+/// can take minutes, and again when its output is made. Only the names a
+/// run writes count ([`is_run_file`]): anything else a user keeps in `out`,
+/// `out/frames` or `out/profiles` is neither a reason to refuse nor removed.
 fn earlier_output(out: &Path, overwrite: bool) -> Result<Vec<PathBuf>, RunError> {
     if out.exists() && !out.is_dir() {
         return Err(RunError::Options(format!(
@@ -431,17 +442,37 @@ fn earlier_output(out: &Path, overwrite: bool) -> Result<Vec<PathBuf>, RunError>
             out.display()
         )));
     }
-    let earlier = [
-        "diagnostics.csv",
-        "run.pvd",
-        "frames",
-        "profiles",
-        checkpoint::FILE_NAME,
-    ]
-    .iter()
-    .map(|f| out.join(f))
-    .filter(|p| p.exists())
-    .collect::<Vec<_>>();
+    writable(out)?;
+    let mut earlier = Vec::new();
+    for (sub, kind) in [
+        ("", RunFolder::Top),
+        ("frames", RunFolder::Frames),
+        ("profiles", RunFolder::Profiles),
+    ] {
+        let dir = out.join(sub);
+        let entries = match std::fs::read_dir(&dir) {
+            Ok(entries) => entries,
+            Err(e) if matches!(e.kind(), ErrorKind::NotFound | ErrorKind::NotADirectory) => {
+                continue;
+            }
+            Err(e) => return Err(io_error(&dir)(e)),
+        };
+        let mut names = Vec::new();
+        for entry in entries {
+            let entry = entry.map_err(io_error(&dir))?;
+            let is_file = entry.file_type().is_ok_and(|t| t.is_file());
+            if let Some(name) = entry.file_name().to_str()
+                && is_file
+                && is_run_file(kind, name)
+                && (!matches!(kind, RunFolder::Profiles) || is_profile(&entry.path()))
+            {
+                names.push(name.to_string());
+            }
+        }
+        // The first named in a refusal is then the same from run to run.
+        names.sort();
+        earlier.extend(names.iter().map(|n| dir.join(n)));
+    }
     if !earlier.is_empty() && !overwrite {
         return Err(RunError::Options(format!(
             "{} already holds the output of a run ({}); choose another --out or pass --force to replace it",
@@ -450,6 +481,84 @@ fn earlier_output(out: &Path, overwrite: bool) -> Result<Vec<PathBuf>, RunError>
         )));
     }
     Ok(earlier)
+}
+
+/// Refuses an `out` the run could not write into, before it settles (which
+/// can take minutes): a file is created and removed in `out`, or where
+/// `out` does not exist yet, in the nearest folder above it that does.
+fn writable(out: &Path) -> Result<(), RunError> {
+    // A relative path none of whose folders exists yet is made in the
+    // working folder.
+    let folder = out
+        .ancestors()
+        .find(|a| a.is_dir())
+        .unwrap_or(Path::new("."));
+    let probe = folder.join(format!(".mps-write-test-{}", std::process::id()));
+    match std::fs::File::create_new(&probe) {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => Err(RunError::Options(format!(
+            "--out {}: cannot write into {}: {e}",
+            out.display(),
+            folder.display()
+        ))),
+    }
+}
+
+/// Whether the file at `path` starts as a run's velocity profile does (a
+/// user's `survey_2024.csv` has the name of one).
+fn is_profile(path: &Path) -> bool {
+    use std::io::Read;
+    let mut start = [0u8; profiles::FILE_START.len()];
+    std::fs::File::open(path)
+        .and_then(|mut f| f.read_exact(&mut start))
+        .is_ok_and(|()| start == profiles::FILE_START.as_bytes())
+}
+
+/// The three folders a run writes into.
+#[derive(Clone, Copy)]
+enum RunFolder {
+    /// `out` itself.
+    Top,
+    Frames,
+    Profiles,
+}
+
+/// Whether `name` in `folder` is a name a run writes: `diagnostics.csv`,
+/// `run.pvd` and the checkpoint in `out`; `frame_NNNNNN.vtu`,
+/// `diverged.vtu` and the explorer's `dump_NNNNNNNN.vtu` in `frames`;
+/// `NAME_KKK.csv` in `profiles` (which must also start as a profile does,
+/// [`is_profile`]); and anywhere, the temporary
+/// `.NAME.tmp.PID.COUNTER` a killed run can leave ([`crate::output::atomic`]).
+fn is_run_file(folder: RunFolder, name: &str) -> bool {
+    let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+    let numbered = |prefix: &str, suffix: &str| {
+        name.strip_prefix(prefix)
+            .and_then(|n| n.strip_suffix(suffix))
+            .is_some_and(digits)
+    };
+    let temporary = name.starts_with('.')
+        && name.split(".tmp.").nth(1).is_some_and(|rest| {
+            rest.split_once('.')
+                .is_some_and(|(pid, count)| digits(pid) && digits(count))
+        });
+    temporary
+        || match folder {
+            RunFolder::Top => ["diagnostics.csv", "run.pvd", checkpoint::FILE_NAME].contains(&name),
+            RunFolder::Frames => {
+                name == "diverged.vtu" || numbered("frame_", ".vtu") || numbered("dump_", ".vtu")
+            }
+            RunFolder::Profiles => name
+                .strip_suffix(".csv")
+                .and_then(|n| n.rsplit_once('_'))
+                .is_some_and(|(stem, k)| {
+                    digits(k)
+                        && !stem.is_empty()
+                        && stem.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_')
+                }),
+        }
 }
 
 /// Runs `scene` headless. `progress` is called after every step, the
@@ -481,10 +590,30 @@ pub fn first_step_fits(scene: &Scene, solver: &Solver) -> Result<(), RunError> {
         return Ok(());
     }
     let limit = solver.time_step_limit();
-    Err(RunError::Options(format!(
-        "{}: the first time step, {dt:.3e} s, is shorter than solver.dt_min = {:e} s; it is set by {limit}",
-        scene.source.display(),
-        scene.solver.dt_min
+    // The field to change: the fastest region's velocity, the viscosity or
+    // the surface tension that sets the step.
+    let field = match limit {
+        TimeStepLimit::Courant { .. } => scene
+            .regions
+            .iter()
+            .enumerate()
+            .filter(|(_, r)| r.velocity.norm() > 0.0)
+            .max_by(|a, b| a.1.velocity.norm().total_cmp(&b.1.velocity.norm()))
+            .map_or("solver.courant".to_string(), |(k, _)| {
+                format!("fluid[{k}].velocity")
+            }),
+        TimeStepLimit::Capillary => "physics.surface_tension".to_string(),
+        TimeStepLimit::Viscous { gas: true } => "gas.viscosity".to_string(),
+        TimeStepLimit::Viscous { gas: false } => "liquid.viscosity".to_string(),
+        TimeStepLimit::DtMax => "solver.dt_max".to_string(),
+    };
+    Err(RunError::Scene(scene.error_at(
+        &field,
+        format!(
+            "the first time step, {dt:.3e} s, is shorter than solver.dt_min = {:e} s; it is set \
+             by {limit}",
+            scene.solver.dt_min
+        ),
     )))
 }
 

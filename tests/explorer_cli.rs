@@ -28,6 +28,23 @@ fn a_bad_scene_is_reported_before_the_terminal_is_touched() {
 }
 
 #[test]
+fn the_default_scene_opens_away_from_the_repository() {
+    // A folder without cases/: the copy built into the binary is laid out
+    // and checked, so what stops the explorer is the missing terminal, not
+    // a missing file; nothing is written.
+    let dir = tempfile::tempdir().unwrap();
+    let out = mps(&[], dir.path());
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("opening the copy built into mps"),
+        "{stderr}"
+    );
+    assert!(stderr.contains("the explorer needs a terminal"), "{stderr}");
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}
+
+#[test]
 fn a_bad_checkpoint_is_reported_before_the_terminal_is_touched() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("checkpoint");

@@ -174,6 +174,86 @@ fn existing_output_is_not_overwritten_without_force() {
 }
 
 #[test]
+fn force_replaces_the_earlier_runs_files_and_nothing_else() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    // A user's own files beside a run's: surveys in `profiles` (one named
+    // as a profile is), notes in `frames` and in the folder itself, a .vtu
+    // of their own.
+    std::fs::create_dir_all(out.join("profiles")).unwrap();
+    std::fs::create_dir_all(out.join("frames")).unwrap();
+    let kept = [
+        "profiles/survey_2024.txt",
+        "profiles/survey_2024.csv",
+        "profiles/Survey-1.csv",
+        "frames/notes.txt",
+        "frames/mesh.vtu",
+        "frames/frame_final.vtu",
+        "notes.md",
+    ];
+    for name in kept {
+        std::fs::write(out.join(name), name).unwrap();
+    }
+    // They are not an earlier run: the first run goes ahead without --force.
+    assert!(run_still_water(&out, "1").status.success());
+    // An earlier run's files, some this run would not write again.
+    let earlier = [
+        "profiles/crest_000.csv",
+        "frames/diverged.vtu",
+        "frames/dump_00000120.vtu",
+        "frames/frame_000099.vtu",
+        "frames/.frame_000004.vtu.tmp.4242.7",
+    ];
+    for name in earlier {
+        let text = if name.starts_with("profiles/") {
+            "# velocity profile crest at x = 0.1 m (liquid within 0.005 m), requested t = 0 s\n"
+        } else {
+            "earlier"
+        };
+        std::fs::write(out.join(name), text).unwrap();
+    }
+    let refused = run_still_water(&out, "1");
+    assert_eq!(refused.status.code(), Some(2));
+    let mut args: Vec<&str> = vec![
+        "run",
+        "cases/still_water.toml",
+        "--until",
+        "0.01",
+        "--vtk-every",
+        "0.005",
+    ];
+    let out_text = out.to_str().unwrap();
+    args.extend(["--out", out_text, "--force"]);
+    run_ok(&args);
+    for name in kept {
+        assert_eq!(
+            std::fs::read_to_string(out.join(name)).ok().as_deref(),
+            Some(name),
+            "{name} was touched"
+        );
+    }
+    for name in earlier {
+        assert!(!out.join(name).exists(), "{name} was left");
+    }
+    // The new run's own: three frames (0, 0.005, 0.01 s) and its table.
+    let frames: Vec<String> = (0..3).map(|k| format!("frames/frame_{k:06}.vtu")).collect();
+    for f in frames
+        .iter()
+        .map(String::as_str)
+        .chain(["diagnostics.csv", "run.pvd"])
+    {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    assert!(!out.join("frames/frame_000003.vtu").exists());
+    let stray: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.starts_with(".replaced-"))
+        .collect();
+    assert!(stray.is_empty(), "{stray:?}");
+}
+
+#[test]
 fn a_velocity_profile_is_written_once_at_each_requested_time() {
     // The still-water case with a profile through the middle of the tank at
     // three times; the water is at rest, so every bin is near zero velocity
@@ -307,11 +387,19 @@ fn options_it_cannot_honour_are_refused_before_anything_is_written() {
         assert!(!Path::new(out).exists(), "{args:?} left {out}");
     }
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "not a folder");
-    // `mps check` knows the first step too.
+    // `mps check` knows the first step too, and names the line and field
+    // that set it.
     let check = mps(&["check", viscous]);
     assert_eq!(check.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&check.stderr);
     assert!(stderr.contains("shorter than solver.dt_min"), "{stderr}");
+    let text = std::fs::read_to_string(viscous).unwrap();
+    let line = 1 + text
+        .lines()
+        .position(|l| l == "viscosity = 1e9")
+        .expect("the viscosity line");
+    let at = format!("viscous.toml:{line}:13: liquid.viscosity: the first time step");
+    assert!(stderr.contains(&at), "{at} in {stderr}");
 }
 
 #[test]

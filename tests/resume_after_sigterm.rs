@@ -110,8 +110,9 @@ fn a_run_stopped_while_its_layout_settles_exits_4_and_writes_nothing() {
     use std::io::{BufRead, BufReader};
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string("cases/still_water.toml").unwrap();
-    // Longer than any test waits: the signal must end it, not the clock.
-    let text = text.replace("[particles]\n", "[particles]\nsettle_time = 1000.0\n");
+    // Longer than any test waits (the longest settling a scene may ask
+    // for, some 10^5 steps): the signal must end it, not the clock.
+    let text = text.replace("[particles]\n", "[particles]\nsettle_time = 100.0\n");
     let scene = dir.path().join("settling.toml");
     std::fs::write(&scene, text).unwrap();
     let out = dir.path().join("out");

@@ -97,6 +97,38 @@ pub(super) fn parse(text: &str, source: &Path) -> Result<Scene, SceneError> {
     Ok(scene)
 }
 
+/// An error at `field` (a dotted path as messages write it: `liquid.viscosity`,
+/// `fluid[1].velocity`) of the scene `text`, for a problem found after
+/// loading: at the field's value if the file gives it, else at the nearest
+/// table on its path that it gives, else at line 1.
+pub(super) fn error_at(text: &str, source: &Path, field: &str, message: String) -> SceneError {
+    let src = Source::new(source, text);
+    let mut span = 0..0;
+    if let Ok(doc) = DeTable::parse(text) {
+        let mut table = doc.get_ref();
+        for part in field.split('.') {
+            let (key, index) = match part.split_once('[') {
+                Some((key, rest)) => (key, rest.trim_end_matches(']').parse::<usize>().ok()),
+                None => (part, None),
+            };
+            let Some(value) = table.get(key) else { break };
+            let value = match (value.get_ref(), index) {
+                (toml::de::DeValue::Array(items), Some(k)) => match items.get(k) {
+                    Some(item) => item,
+                    None => break,
+                },
+                _ => value,
+            };
+            span = value.span();
+            match value.get_ref() {
+                toml::de::DeValue::Table(t) => table = t,
+                _ => break,
+            }
+        }
+    }
+    src.error(&span, field, message)
+}
+
 /// The parser's message, with the text it points at when that is a name
 /// (the parser says "duplicate key" without saying which).
 fn toml_message(message: &str, at: Option<&str>) -> String {
@@ -320,7 +352,7 @@ fn read_scene(root: &Table<'_>) -> Result<Scene, SceneError> {
 
     let probe_tables = root.tables("probe")?;
     let mut probes = Vec::new();
-    let mut columns: HashMap<String, usize> = HashMap::new();
+    let mut columns: HashMap<String, (usize, String)> = HashMap::new();
     for (i, t) in probe_tables.iter().enumerate() {
         probes.push(read_probe(
             t,
@@ -564,6 +596,9 @@ fn read_domain(root: &Table<'_>) -> Result<At<Aabb>, SceneError> {
     })
 }
 
+/// Longest accepted `particles.settle_time` \[s\].
+const MAX_SETTLE_TIME: f64 = 100.0;
+
 /// `[particles]`: the spacing, the lattice origin if given, the settling.
 type ParticlesTable = (At<f64>, Option<At<Vec2>>, Settle);
 
@@ -595,6 +630,19 @@ fn read_particles(root: &Table<'_>) -> Result<ParticlesTable, SceneError> {
                 &time.span,
                 t.field("settle_time"),
                 format!("must be zero or positive, got {} s", time.value),
+            ));
+        }
+        if time.value > MAX_SETTLE_TIME {
+            return Err(t.src().error(
+                &time.span,
+                t.field("settle_time"),
+                format!(
+                    "must be at most {MAX_SETTLE_TIME} s, got {} s: a layout settles within a \
+                     few times sqrt(depth / g), a fraction of a second in a flume and about a \
+                     second under 10 m of water, and the run settles it step by step before \
+                     t = 0 (check the units)",
+                    num(time.value)
+                ),
             ));
         }
         settle.time = time.value;
@@ -947,7 +995,7 @@ fn read_probe(
     index: usize,
     spacing: f64,
     domain: &Aabb,
-    columns: &mut HashMap<String, usize>,
+    columns: &mut HashMap<String, (usize, String)>,
 ) -> Result<ProbeSpec, SceneError> {
     let kind = t
         .choice(
@@ -1035,20 +1083,24 @@ fn read_probe(
             );
             return Err(t.src().error(&name.span, t.field("name"), message));
         }
-        if let Some(&other) = columns.get(column) {
-            let message = if column == name.value {
+        if let Some((other, other_name)) = columns.get(column) {
+            let message = if other_name == name.value {
                 format!(
                     "duplicate probe name \"{}\" (also probe[{other}])",
                     name.value
                 )
             } else {
-                format!("CSV column \"{column}\" of this probe is also written by probe[{other}]")
+                format!(
+                    "CSV column \"{column}\" of this probe is also written by probe[{other}] \
+                     (\"{other_name}\"; a phase_mean probe NAME writes NAME_x, NAME_y, NAME_u, \
+                     NAME_v); choose another name"
+                )
             };
             return Err(t.src().error(&name.span, t.field("name"), message));
         }
     }
     for column in written {
-        columns.insert(column, index);
+        columns.insert(column, (index, name.value.to_string()));
     }
     Ok(ProbeSpec {
         name: name.value.to_string(),
@@ -1254,6 +1306,24 @@ max = [1.0, 1.0]
         );
         let e = err(&text);
         assert_eq!((e.line, e.field.as_str()), (24, "probe[1].name"));
+        assert!(e.message.contains("probe[0] (\"liquid\""), "{}", e.message);
+        // The other way round: a single column first, then the probe whose
+        // columns include it; and a name given twice.
+        let text = format!(
+            "{BASE}\n[[probe]]\nname = \"liquid_x\"\ntype = \"surge_front\"\n\n[[probe]]\nname = \"liquid\"\ntype = \"phase_mean\"\n"
+        );
+        let e = err(&text);
+        assert_eq!(e.field.as_str(), "probe[1].name");
+        assert!(e.message.contains("\"liquid_x\""), "{}", e.message);
+        let text = format!(
+            "{BASE}\n[[probe]]\nname = \"front\"\ntype = \"surge_front\"\n\n[[probe]]\nname = \"front\"\ntype = \"surge_front\"\n"
+        );
+        let e = err(&text);
+        assert!(
+            e.message.starts_with("duplicate probe name"),
+            "{}",
+            e.message
+        );
     }
 
     #[test]

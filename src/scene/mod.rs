@@ -216,6 +216,14 @@ impl Scene {
         load::parse(text, source)
     }
 
+    /// An error about `field` (a dotted path: `liquid.viscosity`,
+    /// `fluid[1].velocity`) found after loading, at the place in the scene
+    /// file that gives it (the nearest table on its path, or line 1, if the
+    /// file leaves it to its default).
+    pub fn error_at(&self, field: &str, message: impl Into<String>) -> SceneError {
+        load::error_at(&self.text, &self.source, field, message.into())
+    }
+
     /// Lays out the particles: fluid regions on the lattice, clipped by the
     /// walls, then the wall and dummy layers.
     pub fn build_particles(&self) -> Result<Particles, SceneError> {

@@ -265,25 +265,27 @@ impl Solver {
         dt
     }
 
-    /// What sets [`Solver::next_time_step`], in words naming the scene's
-    /// fields (for the message of a step too short to run).
-    pub fn time_step_limit(&self) -> String {
+    /// What sets [`Solver::next_time_step`] (for the message of a step too
+    /// short to run).
+    pub fn time_step_limit(&self) -> TimeStepLimit {
         let dt = self.next_time_step();
         let u = self.max_speed();
         if u > 0.0 && self.settings.courant * self.spacing / u <= dt {
-            return format!(
-                "the Courant condition on the fastest fluid particle, {u:.3e} m/s \
-                 (the fluid regions' velocity, solver.courant)"
-            );
+            return TimeStepLimit::Courant { speed: u };
         }
         if self.capillary_time_step().is_some_and(|c| c <= dt) {
-            return "the capillary limit of physics.surface_tension".into();
+            return TimeStepLimit::Capillary;
         }
         if dt < self.settings.dt_max {
-            return "the viscous limit, 0.2 l0^2 / nu (liquid.viscosity and density, or the gas's)"
-                .into();
+            let gas_nu = self
+                .gas
+                .as_ref()
+                .map_or(0.0, |g| g.settings.viscosity / g.settings.density);
+            return TimeStepLimit::Viscous {
+                gas: gas_nu > self.liquid.kinematic_viscosity(),
+            };
         }
-        "solver.dt_max".into()
+        TimeStepLimit::DtMax
     }
 
     /// Brackbill et al. (1992): a capillary wave of the shortest resolved
@@ -609,5 +611,37 @@ impl Solver {
     /// Role of each particle in the last pressure solve.
     pub fn pressure_roles(&self) -> &[PressureRole] {
         &self.pressure_system.role
+    }
+}
+
+/// What sets the time step ([`Solver::time_step_limit`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TimeStepLimit {
+    /// The Courant condition on the fastest fluid particle \[m/s\].
+    Courant { speed: f64 },
+    /// The capillary limit of the surface tension.
+    Capillary,
+    /// `0.2 l0² / ν`, of the gas if its ν is the larger.
+    Viscous { gas: bool },
+    /// `solver.dt_max`.
+    DtMax,
+}
+
+impl std::fmt::Display for TimeStepLimit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TimeStepLimit::Courant { speed } => write!(
+                f,
+                "the Courant condition on the fastest fluid particle, {speed:.3e} m/s (the fluid \
+                 regions' velocity, solver.courant)"
+            ),
+            TimeStepLimit::Capillary => write!(f, "the capillary limit of physics.surface_tension"),
+            TimeStepLimit::Viscous { gas } => write!(
+                f,
+                "the viscous limit, 0.2 l0^2 / nu ({}.viscosity and density)",
+                if *gas { "gas" } else { "liquid" }
+            ),
+            TimeStepLimit::DtMax => write!(f, "solver.dt_max"),
+        }
     }
 }

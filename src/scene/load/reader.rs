@@ -452,15 +452,26 @@ impl<'a> Table<'a> {
     }
 }
 
-/// Serde names the Rust type it wanted (`expected usize`); a scene's author
-/// wants to know what number to write.
+/// Serde names the Rust type it wanted (`expected usize`, `expected f64`)
+/// and speaks of variants and floating point; a scene's author wants to
+/// know what to write.
 fn plain_types(message: &str) -> String {
-    ["usize", "u64", "u32", "u16", "u8"]
-        .iter()
-        .fold(message.to_string(), |m, ty| {
-            m.replace(
-                &format!("expected {ty}"),
-                "expected a whole number (no sign, no decimal point)",
-            )
-        })
+    let whole = "expected a whole number (no sign, no decimal point)";
+    let mut m = message.to_string();
+    for ty in ["usize", "u64", "u32", "u16", "u8"] {
+        m = m.replace(&format!("expected {ty}"), whole);
+    }
+    for (from, to) in [
+        ("expected f64", "expected a number"),
+        ("expected a boolean", "expected true or false"),
+        ("invalid type: ", "wrong type: found "),
+        ("floating point `", "the number `"),
+        ("integer `", "the integer `"),
+        ("boolean `", "`"),
+        ("string \"", "the string \""),
+        ("unknown variant `", "unknown choice `"),
+    ] {
+        m = m.replace(from, to);
+    }
+    m
 }

@@ -423,63 +423,7 @@ fn read_scene(root: &Table<'_>) -> Result<Scene, SceneError> {
     }
     geometry::check_estimate(&scene)
         .map_err(|p| src.error(&spacing.span, p.field(), p.message(scene.spacing)))?;
-    // A polygon thinned past its own width is no region: too few points,
-    // no area, or edges that cross.
-    for (r, region) in scene.regions.iter().enumerate() {
-        let Shape::Polygon { points } = geometry::thinned(region, scene.spacing) else {
-            continue;
-        };
-        if let Some(fault) = outline::polygon_fault(&points) {
-            let key = if region.thinning.is_some() {
-                "thinning"
-            } else {
-                "points"
-            };
-            return Err(src.error(
-                &fluid_tables[r].place(key),
-                format!("fluid[{r}].{key}"),
-                format!(
-                    "with the points within {} of the line through their neighbours dropped, \
-                     the polygon {}: a region thinner than that; give a smaller `thinning`",
-                    tolerance_text(region.thinning, scene.spacing),
-                    match fault {
-                        outline::PolygonFault::TooFewPoints(k) => format!("keeps {k} points"),
-                        outline::PolygonFault::ZeroArea => "has no area left".to_string(),
-                        outline::PolygonFault::Crossing(a, b) => format!(
-                            "crosses itself (kept edges {a} and {b}, edge k running from kept \
-                             point k to the next)"
-                        ),
-                    }
-                ),
-            ));
-        }
-    }
-    // Bends are checked on the path the layout follows, the thinned one.
-    for (w, wall) in scene.walls.iter().enumerate() {
-        if let Some(bend) = walls::sharp_bend(wall, scene.spacing, MAX_TURN_DEGREES) {
-            let k = bend.vertex;
-            let what = if bend.as_given {
-                format!("the polyline turns by {:.0} degrees here", bend.degrees)
-            } else {
-                format!(
-                    "the wall turns by {:.0} degrees here once the points within {} of the \
-                     line through their neighbours are dropped (a bend, or jitter, tighter \
-                     than the lattice can show: smooth the outline or ease the bend; a larger \
-                     `thinning` drops jitter)",
-                    bend.degrees,
-                    tolerance_text(wall.thinning, scene.spacing),
-                )
-            };
-            return Err(src.error(
-                &wall_places[w].points[k],
-                format!("wall[{w}].points[{k}]"),
-                format!(
-                    "{what}; at most {MAX_TURN_DEGREES} are supported (split it into separate \
-                     walls)"
-                ),
-            ));
-        }
-    }
+    check_outlines(src, &scene, &fluid_tables, &wall_places)?;
     // Every wall and dummy particle inside the domain, and a moving wall's
     // over its whole travel.
     let boundary = walls::boundary_points(&scene);
@@ -874,6 +818,75 @@ fn read_region(t: &Table<'_>, domain: &Aabb) -> Result<Region, SceneError> {
         velocity,
         thinning: read_thinning(t)?,
     })
+}
+
+/// The outlines as the layout follows them, thinned: a polygon thinned past
+/// its own width is no region (too few points, no area, or edges that
+/// cross), and a wall may bend by at most [`MAX_TURN_DEGREES`].
+fn check_outlines(
+    src: &Source<'_>,
+    scene: &Scene,
+    fluid_tables: &[Table<'_>],
+    wall_places: &[WallPlaces],
+) -> Result<(), SceneError> {
+    // A polygon thinned past its own width is no region: too few points,
+    // no area, or edges that cross.
+    for (r, region) in scene.regions.iter().enumerate() {
+        let Shape::Polygon { points } = geometry::thinned(region, scene.spacing) else {
+            continue;
+        };
+        if let Some(fault) = outline::polygon_fault(&points) {
+            let key = if region.thinning.is_some() {
+                "thinning"
+            } else {
+                "points"
+            };
+            return Err(src.error(
+                &fluid_tables[r].place(key),
+                format!("fluid[{r}].{key}"),
+                format!(
+                    "with the points within {} of the line through their neighbours dropped, \
+                     the polygon {}: a region thinner than that; give a smaller `thinning`",
+                    tolerance_text(region.thinning, scene.spacing),
+                    match fault {
+                        outline::PolygonFault::TooFewPoints(k) => format!("keeps {k} points"),
+                        outline::PolygonFault::ZeroArea => "has no area left".to_string(),
+                        outline::PolygonFault::Crossing(a, b) => format!(
+                            "crosses itself (kept edges {a} and {b}, edge k running from kept \
+                             point k to the next)"
+                        ),
+                    }
+                ),
+            ));
+        }
+    }
+    // Bends are checked on the path the layout follows, the thinned one.
+    for (w, wall) in scene.walls.iter().enumerate() {
+        if let Some(bend) = walls::sharp_bend(wall, scene.spacing, MAX_TURN_DEGREES) {
+            let k = bend.vertex;
+            let what = if bend.as_given {
+                format!("the polyline turns by {:.0} degrees here", bend.degrees)
+            } else {
+                format!(
+                    "the wall turns by {:.0} degrees here once the points within {} of the \
+                     line through their neighbours are dropped (a bend, or jitter, tighter \
+                     than the lattice can show: smooth the outline or ease the bend; a larger \
+                     `thinning` drops jitter)",
+                    bend.degrees,
+                    tolerance_text(wall.thinning, scene.spacing),
+                )
+            };
+            return Err(src.error(
+                &wall_places[w].points[k],
+                format!("wall[{w}].points[{k}]"),
+                format!(
+                    "{what}; at most {MAX_TURN_DEGREES} are supported (split it into separate \
+                     walls)"
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The thinning tolerance of an outline whose key is `given`, for a

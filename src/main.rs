@@ -223,6 +223,9 @@ fn say(message: &str) {
     let _ = writeln!(std::io::stderr(), "{message}");
 }
 
+/// How often the settling before the explorer opens says how far it got.
+const SETTLING_LINE_EVERY: std::time::Duration = std::time::Duration::from_secs(3);
+
 /// The settling runs before the first step; its progress reads t < 0.
 fn announce_settling(scene: &Scene) {
     if scene.settle.time > 0.0 {
@@ -496,6 +499,12 @@ fn run(job: Job, checkpoint_every: Option<f64>, threads: Option<usize>) -> ExitC
 /// Opens the explorer. Everything that can be wrong with the input is
 /// reported before the terminal is touched.
 fn explore(args: ExploreArgs) -> ExitCode {
+    // From the start, so that a signal during the layout or the settling
+    // ends it cleanly too (exit 4, nothing written).
+    let stop = match stop_on_signals() {
+        Ok(stop) => stop,
+        Err(e) => return fail(1, &format!("cannot install signal handlers: {e}")),
+    };
     // Everything that can be wrong with the input is reported before the
     // terminal is touched.
     let (scene, restored) = match &args.load {
@@ -554,22 +563,53 @@ fn explore(args: ExploreArgs) -> ExitCode {
         threads: args.threads.map(usize::from),
         vtk_format: VtkFormat::Binary,
         start_paused: args.paused,
+        stop: Some(Arc::clone(&stop)),
     };
     let started = match restored {
         Some(restored) => mps::live::LiveRun::start_restored(restored, &options),
         None => {
             announce_settling(&scene);
-            mps::live::LiveRun::start(&scene, &options)
+            // The terminal is not taken yet: a line now and then says how
+            // far the settling has got.
+            let started = std::time::Instant::now();
+            let mut last_line = started;
+            mps::live::LiveRun::start_settling(&scene, &options, &mut |s| {
+                if last_line.elapsed() >= SETTLING_LINE_EVERY {
+                    last_line = std::time::Instant::now();
+                    say(&format!(
+                        "mps: settling, t = {:.4} s (from -{} s to 0), {:.0} s wall",
+                        s.time,
+                        scene.settle.time,
+                        started.elapsed().as_secs_f64()
+                    ));
+                }
+            })
         }
     };
+    let out = options.out.clone();
     let live = match started {
         Ok(live) => live,
+        Err(e @ RunError::InterruptedSettling { .. }) => {
+            say(&format!("mps: {e}"));
+            return ExitCode::from(EXIT_INTERRUPTED);
+        }
         Err(e @ RunError::Io { .. }) => return fail(1, &e.to_string()),
         Err(e) => return fail(2, &e.to_string()),
     };
-    match explorer::run(live) {
-        Ok(None) => ExitCode::SUCCESS,
-        Ok(Some(why)) => fail(3, &format!("the run failed: {why}")),
+    match explorer::run(live, &stop) {
+        Ok(explorer::Ending::Quit(None)) => ExitCode::SUCCESS,
+        Ok(explorer::Ending::Quit(Some(why))) => fail(3, &format!("the run failed: {why}")),
+        Ok(explorer::Ending::Interrupted(Ok(saved))) => {
+            say(&format!(
+                "mps: interrupted; {saved}; open it again with: mps --load {}",
+                out.join(mps::checkpoint::FILE_NAME).display()
+            ));
+            ExitCode::from(EXIT_INTERRUPTED)
+        }
+        Ok(explorer::Ending::Interrupted(Err(why))) => fail(
+            1,
+            &format!("interrupted, and the checkpoint not written: {why}"),
+        ),
         Err(e) => fail(1, &format!("terminal: {e}")),
     }
 }

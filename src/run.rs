@@ -435,7 +435,7 @@ fn replace_earlier(out: &Path, earlier: &[PathBuf]) -> Result<(), RunError> {
 /// can take minutes, and again when its output is made. Only the names a
 /// run writes count ([`is_run_file`]): anything else a user keeps in `out`,
 /// `out/frames` or `out/profiles` is neither a reason to refuse nor removed.
-fn earlier_output(out: &Path, overwrite: bool) -> Result<Vec<PathBuf>, RunError> {
+pub(crate) fn earlier_output(out: &Path, overwrite: bool) -> Result<Vec<PathBuf>, RunError> {
     if out.exists() && !out.is_dir() {
         return Err(RunError::Options(format!(
             "--out {} is a file, not a folder",

@@ -25,6 +25,7 @@ fn start(out: &Path) -> LiveRun {
         threads: Some(1),
         vtk_format: VtkFormat::Binary,
         start_paused: true,
+        stop: None,
     };
     LiveRun::start(&scene, &options).unwrap()
 }
@@ -168,6 +169,7 @@ fn a_saved_checkpoint_opens_as_a_live_run_at_the_same_state() {
         threads: Some(1),
         vtk_format: VtkFormat::Binary,
         start_paused: true,
+        stop: None,
     };
     let reopened = LiveRun::start_from_checkpoint(&path, &options).unwrap();
     let snapshot = wait(&reopened, "the first snapshot", |_| true);
@@ -269,4 +271,58 @@ fn recording_writes_numbered_frames_every_output_interval() {
     let pvd = PvdCollection::load(&dir.path().join("run.pvd")).unwrap();
     assert!(!pvd.entries().is_empty());
     assert!(pvd.entries().iter().all(|(t, _)| *t <= stopped.time));
+}
+
+#[test]
+fn an_interrupted_live_run_saves_a_checkpoint_and_stops() {
+    // What a signal to the explorer does: the step under way finishes, the
+    // state goes to OUT/checkpoint, and the thread ends.
+    let dir = tempfile::tempdir().unwrap();
+    let run = start(dir.path());
+    for _ in 0..2 {
+        run.send(Command::Step);
+    }
+    let stepped = wait(&run, "after two steps", |s| s.step == 2);
+    let saved = run.interrupt(WAIT).expect("a checkpoint");
+    let path = dir.path().join(mps::checkpoint::FILE_NAME);
+    assert!(saved.contains(&path.display().to_string()), "{saved}");
+    let restored = mps::checkpoint::load(&path).unwrap();
+    assert_eq!(
+        (restored.solver.time, restored.solver.step),
+        (stepped.time, 2)
+    );
+}
+
+#[test]
+fn a_stop_during_the_settling_ends_the_start_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("cases/still_water.toml").unwrap();
+    let text = text.replace("[particles]\n", "[particles]\nsettle_time = 1.0\n");
+    let scene = Scene::parse(&text, Path::new("settling.toml")).unwrap();
+    let stop = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let out = dir.path().join("out");
+    let options = LiveOptions {
+        out: out.clone(),
+        overwrite: false,
+        threads: Some(1),
+        vtk_format: VtkFormat::Binary,
+        start_paused: true,
+        stop: Some(Arc::clone(&stop)),
+    };
+    // The signal arrives after the tenth settling step.
+    let mut steps = 0;
+    let started = LiveRun::start_settling(&scene, &options, &mut |s| {
+        steps += 1;
+        assert!(s.time < 0.0, "settling steps run before t = 0");
+        if steps == 10 {
+            stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        }
+    });
+    match started {
+        Err(mps::run::RunError::InterruptedSettling { time }) => assert!(time < 0.0),
+        Err(e) => panic!("{e}"),
+        Ok(_) => panic!("the run started"),
+    }
+    assert_eq!(steps, 10);
+    assert!(!out.exists(), "the output folder was made");
 }

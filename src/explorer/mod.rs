@@ -18,6 +18,7 @@ use mps::live::{Command, LiveRun, RunState, Snapshot};
 use ratatui::Frame;
 use ratatui::crossterm::event::{self, Event, KeyEvent};
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 use theme::Theme;
 
@@ -132,13 +133,28 @@ impl App {
     }
 }
 
-/// Runs the explorer on a started live run until the user quits. Returns why
-/// the run failed, if it did; the terminal is restored in every case.
-pub fn run(live: LiveRun) -> std::io::Result<Option<String>> {
+/// How an explorer session ended.
+#[derive(Debug, PartialEq)]
+pub enum Ending {
+    /// The user quit; why the run failed, if it did.
+    Quit(Option<String>),
+    /// A signal: the checkpoint written (the `w` key's message), or why
+    /// there is none.
+    Interrupted(Result<String, String>),
+}
+
+/// Runs the explorer on a started live run until the user quits or `stop`
+/// is set (by SIGINT, SIGTERM or SIGHUP: a dropped SSH session), which
+/// saves a checkpoint first. The terminal is restored in every case.
+pub fn run(live: LiveRun, stop: &AtomicBool) -> std::io::Result<Ending> {
     let mut app = App::new(live, Theme::from_env());
     let mut guard = terminal::TerminalGuard::enter()?;
     let mut last_draw: Option<Instant> = None;
     while !app.quit {
+        if stop.load(Ordering::Relaxed) {
+            drop(guard);
+            return Ok(Ending::Interrupted(app.live.interrupt(QUIT_WAIT)));
+        }
         app.poll_snapshot();
         let since = last_draw.map_or(FRAME, |t| t.elapsed());
         if app.dirty && since >= FRAME {
@@ -160,7 +176,7 @@ pub fn run(live: LiveRun) -> std::io::Result<Option<String>> {
         }
     }
     drop(guard);
-    Ok(app.finish())
+    Ok(Ending::Quit(app.finish()))
 }
 
 #[cfg(test)]

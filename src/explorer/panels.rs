@@ -38,7 +38,10 @@ pub fn draw(frame: &mut Frame, screen: &Screen) {
     frame.render_widget(Paragraph::new(legend_line(screen)), legend);
     draw_stats(frame, screen, stats);
     draw_chart(frame, screen, chart);
-    frame.render_widget(Paragraph::new(footer_line(screen)), footer);
+    frame.render_widget(
+        Paragraph::new(footer_line(screen, footer.width as usize)),
+        footer,
+    );
     if let RunState::Failed(why) = &screen.snapshot.state {
         draw_failure(frame, screen, why, map_area);
     }
@@ -215,15 +218,40 @@ fn draw_chart(frame: &mut Frame, screen: &Screen, area: Rect) {
     );
 }
 
-fn footer_line(screen: &Screen) -> Line<'static> {
-    let mut spans = vec![Span::styled(
-        " ? help  space pause  q quit ",
-        screen.theme.muted(),
-    )];
-    if let Some(message) = &screen.snapshot.message {
-        spans.push(Span::raw(format!(" {message}")));
+/// The key hint, and the run's latest message after it. A message the
+/// width cannot hold with the hint takes the line alone, and one that
+/// does not fit at all loses its middle, not its end (where a message
+/// names the file written).
+fn footer_line(screen: &Screen, width: usize) -> Line<'static> {
+    const HINT: &str = " ? help  space pause  q quit ";
+    let hint = Span::styled(HINT, screen.theme.muted());
+    let Some(message) = &screen.snapshot.message else {
+        return Line::from(hint);
+    };
+    let message = format!(" {message}");
+    let length = message.chars().count();
+    if HINT.chars().count() + length <= width {
+        return Line::from(vec![hint, Span::raw(message)]);
     }
-    Line::from(spans)
+    Line::from(Span::raw(elided(&message, width)))
+}
+
+/// `text` in at most `width` characters: whole if it fits, else its start
+/// and its end (twice as long) joined by "…".
+pub fn elided(text: &str, width: usize) -> String {
+    let chars: Vec<char> = text.chars().collect();
+    if chars.len() <= width {
+        return text.to_string();
+    }
+    if width == 0 {
+        return String::new();
+    }
+    let head = (width - 1) / 3;
+    let tail = width - 1 - head;
+    let mut out: String = chars[..head].iter().collect();
+    out.push('…');
+    out.extend(&chars[chars.len() - tail..]);
+    out
 }
 
 fn overlay(area: Rect, width: u16, height: u16) -> Rect {

@@ -175,3 +175,29 @@ fn numbers_keep_five_significant_digits() {
     assert_eq!(number(2.5e-4), "2.50e-4");
     assert_eq!(number(3.0e6), "3.00e6");
 }
+
+#[test]
+fn a_long_message_takes_the_footer_and_keeps_its_end() {
+    let mut s = tiny_scene();
+    let path = "/home/coastal/flume/runs/2026-12-23/breaking_wave/checkpoint";
+    s.message = Some(format!("checkpoint at t = 0.0650 s in {path}"));
+    let lines = text(&draw(&s, &controls(&s), Theme::new(true), false, (80, 24)));
+    let footer = lines.last().unwrap().trim_end();
+    assert!(!footer.contains("q quit"), "{footer}");
+    assert!(footer.starts_with(" checkpoint at t"), "{footer}");
+    assert!(footer.ends_with("breaking_wave/checkpoint"), "{footer}");
+    assert_eq!(footer.chars().count(), 80, "{footer}");
+    // A short one keeps the hint beside it.
+    s.message = Some("recording stopped".into());
+    let lines = text(&draw(&s, &controls(&s), Theme::new(true), false, (80, 24)));
+    let footer = lines.last().unwrap().trim_end();
+    assert_eq!(footer, " ? help  space pause  q quit  recording stopped");
+}
+
+#[test]
+fn elided_text_keeps_its_start_and_twice_as_much_of_its_end() {
+    assert_eq!(panels::elided("abcdefghij", 10), "abcdefghij");
+    assert_eq!(panels::elided("abcdefghij", 7), "ab…ghij");
+    assert_eq!(panels::elided("abcdefghij", 1), "…");
+    assert_eq!(panels::elided("abcdefghij", 0), "");
+}

@@ -47,6 +47,9 @@ pub enum Command {
     /// Save the whole state to the output folder's `checkpoint` file.
     SaveCheckpoint,
     Quit,
+    /// A signal: save a checkpoint, as [`Command::SaveCheckpoint`], then
+    /// quit; [`LiveRun::interrupt`] says how the saving went.
+    Interrupt,
 }
 
 /// The simulation a live run steps. Every method runs on the solver thread.
@@ -84,6 +87,8 @@ pub trait Model: Send + 'static {
 struct Latest {
     snapshot: Mutex<Option<Arc<Snapshot>>>,
     published: Condvar,
+    /// The checkpoint an [`Command::Interrupt`] wrote, or why it could not.
+    interrupted: Mutex<Option<Result<String, String>>>,
 }
 
 impl Latest {
@@ -113,7 +118,17 @@ impl LiveRun {
     /// Builds the solver for `scene`, prepares the output folder and starts
     /// stepping. Every error happens here, before anything runs.
     pub fn start(scene: &Scene, options: &LiveOptions) -> Result<LiveRun, RunError> {
-        let model = SolverModel::new(scene, options)?;
+        LiveRun::start_settling(scene, options, &mut |_| {})
+    }
+
+    /// As [`LiveRun::start`], calling `settling` after every step of the
+    /// scene's settling before t = 0 (to show how far it has got).
+    pub fn start_settling(
+        scene: &Scene,
+        options: &LiveOptions,
+        settling: &mut dyn FnMut(&crate::solver::Solver),
+    ) -> Result<LiveRun, RunError> {
+        let model = SolverModel::new(scene, options, settling)?;
         LiveRun::spawn(model, options.threads, options.start_paused)
             .map_err(|e| RunError::Options(format!("cannot start the solver thread: {e}")))
     }
@@ -205,6 +220,26 @@ impl LiveRun {
                 .unwrap_or_else(|e| e.into_inner())
                 .0;
         }
+    }
+
+    /// Asks the thread to save a checkpoint and quit, and waits up to
+    /// `timeout` for it (it finishes the step under way first): what the
+    /// checkpoint is (as the `w` key's message says it), or why there is
+    /// none.
+    pub fn interrupt(self, timeout: Duration) -> Result<String, String> {
+        self.send(Command::Interrupt);
+        let latest = Arc::clone(&self.latest);
+        if !self.finish(timeout) {
+            return Err(format!(
+                "the solver did not stop within {timeout:?}; no checkpoint"
+            ));
+        }
+        let outcome = latest
+            .interrupted
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .take();
+        outcome.unwrap_or_else(|| Err("the solver stopped before saving a checkpoint".into()))
     }
 
     /// Asks the thread to quit and waits up to `timeout` for it (it finishes

@@ -4,10 +4,12 @@
 use super::{Model, Snapshot};
 use crate::checkpoint;
 use crate::output::vtk::VtkFormat;
-use crate::run::{Recorder, RunError, prepare_output};
+use crate::run::{Recorder, RunError, earlier_output, prepare_output};
 use crate::scene::Scene;
 use crate::solver::Solver;
 use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// How to start a live run.
 #[derive(Clone, Debug)]
@@ -21,6 +23,9 @@ pub struct LiveOptions {
     pub vtk_format: VtkFormat,
     /// Wait for a resume command before the first step.
     pub start_paused: bool,
+    /// Set by a signal: ends the scene's settling early, and the start with
+    /// it ([`RunError::InterruptedSettling`]); `None` settles to the end.
+    pub stop: Option<Arc<AtomicBool>>,
 }
 
 /// Logs a change of β_at or n0^a2: one diagnostics row at the state the new
@@ -47,9 +52,29 @@ pub struct SolverModel {
 
 impl SolverModel {
     /// Builds the solver, prepares `options.out` and writes the t = 0 row.
-    pub fn new(scene: &Scene, options: &LiveOptions) -> Result<SolverModel, RunError> {
+    /// `settling` is called after every step of the scene's settling.
+    pub fn new(
+        scene: &Scene,
+        options: &LiveOptions,
+        settling: &mut dyn FnMut(&Solver),
+    ) -> Result<SolverModel, RunError> {
         check_threads(options)?;
-        let solver = Solver::start(scene)?;
+        // Refused before a settling that can take a while, not after it.
+        earlier_output(&options.out, options.overwrite)?;
+        let mut solver = Solver::from_scene(scene)?;
+        let stopped = || {
+            options
+                .stop
+                .as_ref()
+                .is_some_and(|s| s.load(Ordering::Relaxed))
+        };
+        let settled = solver.settle_for(scene, &mut |s| {
+            settling(s);
+            !stopped()
+        })?;
+        if !settled {
+            return Err(RunError::InterruptedSettling { time: solver.time });
+        }
         SolverModel::with_solver(scene.clone(), solver, options)
     }
 

@@ -121,7 +121,7 @@ impl<M: Model> Worker<M> {
         if !self.state.is_live()
             && !matches!(
                 command,
-                Command::Quit | Command::DumpFrame | Command::SaveCheckpoint
+                Command::Quit | Command::Interrupt | Command::DumpFrame | Command::SaveCheckpoint
             )
         {
             self.message = Some(match &self.state {
@@ -135,6 +135,15 @@ impl<M: Model> Worker<M> {
         }
         match command {
             Command::Quit => return Flow::Quit,
+            Command::Interrupt => {
+                let outcome = guarded(|| self.model.save_checkpoint());
+                *self
+                    .latest
+                    .interrupted
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner()) = Some(outcome);
+                return Flow::Quit;
+            }
             Command::Pause => self.state = RunState::Paused,
             Command::Resume => {
                 self.state = RunState::Running;

@@ -182,14 +182,21 @@ impl Transform {
     }
 
     /// Side, in dots, of the square a particle of spacing `l0` covers: one
-    /// dot when particles are denser than dots; otherwise enough dots (rounded
-    /// up) that a lattice reads as a solid body instead of a sparse grid or a
-    /// moiré, at the cost of a free surface up to one dot fatter. Capped, so
-    /// drawing stays cheap at any zoom.
+    /// dot when particles are denser than dots; otherwise enough dots (its
+    /// spacing and [`FOOTPRINT_SLACK`], rounded up) that a lattice reads as a
+    /// solid body instead of a sparse grid or a moiré, at the cost of a free
+    /// surface up to one dot fatter. Capped, so drawing stays cheap at any
+    /// zoom.
     pub fn footprint(&self, l0: f32) -> u32 {
-        ((l0 * self.scale).ceil() as u32).clamp(1, MAX_FOOTPRINT)
+        ((l0 * self.scale + FOOTPRINT_SLACK).ceil() as u32).clamp(1, MAX_FOOTPRINT)
     }
 }
+
+/// Dots added to a particle's spacing before rounding up its square: with
+/// the spacing just under a dot, one dot each left holes wherever the flow
+/// had moved the particles off the lattice (the dam break at 120 × 40,
+/// 0.93 dots a spacing, drew its water striped).
+const FOOTPRINT_SLACK: f32 = 0.3;
 
 /// Largest side of a particle's square of dots.
 const MAX_FOOTPRINT: u32 = 8;

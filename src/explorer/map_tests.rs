@@ -204,3 +204,46 @@ fn zoomed_in_particles_cover_their_spacing() {
     let glyphs: String = buf.content().iter().map(|c| c.symbol()).collect();
     assert_eq!(glyphs, " ⠄ ⠄", "without a spacing, one dot each");
 }
+
+#[test]
+fn a_disordered_lattice_just_under_a_dot_apart_leaves_no_hole() {
+    // 60 × 60 particles 0.93 dots apart (the dam break at 120 × 40), each
+    // moved off its lattice point by up to a quarter of a spacing, as a flow
+    // moves them: the body must not be drawn with holes in it.
+    let (l0, n) = (0.93f32, 60);
+    let mut particles = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            let k = (i * n + j) as f32;
+            let jitter = |a: f32| ((k * a).fract() - 0.5) * 0.5 * l0;
+            particles.push((
+                [
+                    (i as f32 + 0.5) * l0 + jitter(0.618_034),
+                    (j as f32 + 0.5) * l0 + jitter(0.754_878),
+                ],
+                Liquid,
+            ));
+        }
+    }
+    // One metre per dot: 56 × 56 dots on 28 × 14 cells.
+    let size = n as f32 * l0;
+    let mut s = snapshot(&particles, [[0.0, 0.0], [size, size]]);
+    s.spacing = l0;
+    let (cols, rows) = (28u16, 14u16);
+    let buf = render(&s, &View::default(), ColourMode::Kind, cols, rows);
+    // Every dot a whole spacing inside the body's edge is lit.
+    let dots = |x: u16, y: u16| {
+        let glyph = buf[(x / 2, y / 4)].symbol().chars().next().unwrap() as u32 - 0x2800;
+        glyph as u8 & DOT_BITS[(y % 4) as usize][(x % 2) as usize] != 0
+    };
+    let holes: Vec<(u16, u16)> = (2..2 * cols - 2)
+        .flat_map(|x| (2..4 * rows - 2).map(move |y| (x, y)))
+        .filter(|&(x, y)| !dots(x, y))
+        .collect();
+    assert!(
+        holes.is_empty(),
+        "{} unlit dots, first {:?}",
+        holes.len(),
+        holes.first()
+    );
+}

@@ -150,13 +150,27 @@ pub fn stats_lines(screen: &Screen) -> Vec<Line<'static>> {
     vec![
         Line::from(state),
         row("t", format!("{:.4} s", s.time)),
-        row("Δt", format!("{:.2e} s", s.dt)),
+        // No step taken yet: no step size to show.
+        row(
+            "Δt",
+            if s.step == 0 {
+                "–".to_string()
+            } else {
+                format!("{:.2e} s", s.dt)
+            },
+        ),
         row("step", s.step.to_string()),
         row("steps/s", format!("{:.1}", s.steps_per_second)),
         row("sim/wall", format!("{:.4}", s.sim_per_wall)),
+        // The gas count holds the reacting gas, the next row's part of it,
+        // so that gas turning reacting does not read as gas lost.
         row(
             "liq/gas",
-            format!("{} / {}", n(DisplayClass::Liquid), n(DisplayClass::Gas)),
+            format!(
+                "{} / {}",
+                n(DisplayClass::Liquid),
+                n(DisplayClass::Gas) + n(DisplayClass::ReactingGas)
+            ),
         ),
         row("reacting", n(DisplayClass::ReactingGas).to_string()),
         row(

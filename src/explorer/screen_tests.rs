@@ -143,7 +143,20 @@ fn panel_shows_requested_values_and_missing_stages() {
     assert!(lines.contains("running (pausing…)"), "{lines}");
     assert!(lines.contains("CG       liquid 27  gas –"), "{lines}");
     assert!(lines.contains("reacting 1"), "{lines}");
-    assert!(lines.contains("liq/gas  1164 / 35"), "{lines}");
+    // 35 gas particles and the reacting one: the gas count holds both.
+    assert!(lines.contains("liq/gas  1164 / 36"), "{lines}");
+    // Before the first step there is no step size.
+    let mut first = tiny_scene();
+    first.step = 0;
+    let lines = text(&draw(
+        &first,
+        &controls(&first),
+        Theme::new(true),
+        false,
+        (80, 24),
+    ))
+    .join("\n");
+    assert!(lines.contains("Δt       –"), "{lines}");
 }
 
 #[test]

@@ -262,3 +262,68 @@ fn a_failing_run_shows_its_error_and_still_restores_the_terminal() {
         "the last state is kept"
     );
 }
+
+/// The process whose parent is `parent`, from `/proc` (the explorer under
+/// the pane's shell).
+fn child_of(parent: u32) -> Option<u32> {
+    std::fs::read_dir("/proc").ok()?.find_map(|entry| {
+        let pid: u32 = entry.ok()?.file_name().to_str()?.parse().ok()?;
+        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+        // `pid (name) state ppid ...`; the name may hold spaces.
+        let ppid: u32 = stat
+            .rsplit_once(')')?
+            .1
+            .split_whitespace()
+            .nth(1)?
+            .parse()
+            .ok()?;
+        (ppid == parent).then_some(pid)
+    })
+}
+
+#[test]
+fn a_signal_saves_a_checkpoint_and_restores_the_terminal() {
+    if !tmux_present() {
+        println!("SKIPPED: tmux is not installed (.ci/run installs it)");
+        return;
+    }
+    // What a dropped SSH session sends: the run must not be lost, nor the
+    // terminal left raw (it was, with nothing saved, and the process killed).
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("signalled");
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("cases/still_water.toml");
+    let tmux = start_explorer(&case, &out, "");
+    tmux.wait_for("a running solver", |s| {
+        s.contains("state    running") && s.contains("still water")
+    });
+    let shell = tmux.cmd(&["display-message", "-p", "-t", "e2e", "#{pane_pid}"]);
+    let shell: u32 = String::from_utf8_lossy(&shell.stdout)
+        .trim()
+        .parse()
+        .unwrap();
+    let explorer = child_of(shell).expect("the explorer under the pane's shell");
+    let killed = Command::new("kill")
+        .args(["-TERM", &explorer.to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let after = tmux.wait_for("the shell after the signal", |s| s.contains("stty-42"));
+    assert!(after.contains("mps-exit=4:"), "{after}");
+    assert!(
+        after.contains("icanon echo stty-42"),
+        "cooked mode and echo: {after}"
+    );
+    assert!(
+        !after.contains("coupling"),
+        "the alternate screen is left: {after}"
+    );
+    assert!(
+        after.contains("mps: interrupted; checkpoint at t ="),
+        "{after}"
+    );
+    let saved = mps::checkpoint::load(&out.join("checkpoint")).expect("the checkpoint loads");
+    assert!(
+        saved.solver.step > 0,
+        "saved where it was, not at the start"
+    );
+}

@@ -617,6 +617,27 @@ pub fn first_step_fits(scene: &Scene, solver: &Solver) -> Result<(), RunError> {
     )))
 }
 
+/// Settles `solver` for the scene's `settle_time`, calling `progress` after
+/// every step, unless `stop` is set first: then
+/// [`RunError::InterruptedSettling`], with nothing written (a headless run
+/// and a live one settle alike).
+pub(crate) fn settle_unless_stopped(
+    solver: &mut Solver,
+    scene: &Scene,
+    stop: Option<&AtomicBool>,
+    progress: &mut dyn FnMut(&Solver),
+) -> Result<(), RunError> {
+    let settled = solver.settle_for(scene, &mut |s| {
+        progress(s);
+        !stop.is_some_and(|s| s.load(Ordering::Relaxed))
+    })?;
+    if settled {
+        Ok(())
+    } else {
+        Err(RunError::InterruptedSettling { time: solver.time })
+    }
+}
+
 /// [`run`], writing checkpoints and stopping as `checkpointing` says.
 pub fn run_checkpointed(
     scene: &Scene,
@@ -636,15 +657,7 @@ pub fn run_checkpointed(
     earlier_output(&options.out, options.overwrite)?;
     let mut solver = Solver::from_scene(scene)?;
     first_step_fits(scene, &solver)?;
-    let stop = checkpointing.stop.as_deref();
-    let stopped = || stop.is_some_and(|s| s.load(Ordering::Relaxed));
-    let settled = solver.settle_for(scene, &mut |s| {
-        progress(s);
-        !stopped()
-    })?;
-    if !settled {
-        return Err(RunError::InterruptedSettling { time: solver.time });
-    }
+    settle_unless_stopped(&mut solver, scene, checkpointing.stop.as_deref(), progress)?;
     prepare_output(&options.out, options.overwrite)?;
     let mut recorder = Recorder::new(scene, &options.out, options.vtk_format);
     let mut schedule = RunProgress {
@@ -669,7 +682,7 @@ pub fn run_checkpointed(
     let run = Session {
         scene,
         out: &options.out,
-        stop,
+        stop: checkpointing.stop.as_deref(),
     };
     run.continue_to_end(&mut solver, &mut recorder, &mut schedule, progress)
 }

@@ -4,12 +4,12 @@
 use super::{Model, Snapshot};
 use crate::checkpoint;
 use crate::output::vtk::VtkFormat;
-use crate::run::{Recorder, RunError, earlier_output, prepare_output};
+use crate::run::{Recorder, RunError, earlier_output, prepare_output, settle_unless_stopped};
 use crate::scene::Scene;
 use crate::solver::Solver;
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
 /// How to start a live run.
 #[derive(Clone, Debug)]
@@ -62,19 +62,7 @@ impl SolverModel {
         // Refused before a settling that can take a while, not after it.
         earlier_output(&options.out, options.overwrite)?;
         let mut solver = Solver::from_scene(scene)?;
-        let stopped = || {
-            options
-                .stop
-                .as_ref()
-                .is_some_and(|s| s.load(Ordering::Relaxed))
-        };
-        let settled = solver.settle_for(scene, &mut |s| {
-            settling(s);
-            !stopped()
-        })?;
-        if !settled {
-            return Err(RunError::InterruptedSettling { time: solver.time });
-        }
+        settle_unless_stopped(&mut solver, scene, options.stop.as_deref(), settling)?;
         SolverModel::with_solver(scene.clone(), solver, options)
     }
 

@@ -62,6 +62,9 @@ const ROUNDS: usize = 7;
 /// after a restore allocate their buffers) and steps then timed.
 const ROUND_SETTLE: usize = 2;
 const ROUND_STEPS: usize = 8;
+/// Batches of [`handover`] per measurement and loops per batch.
+const HANDOVER_BATCHES: usize = 9;
+const HANDOVER_LOOPS: usize = 500;
 
 #[derive(Clone, Copy, PartialEq)]
 enum Phases {
@@ -254,8 +257,10 @@ fn wanted(case: &str) -> bool {
 /// (how much they slow each other through shared cache, memory and host
 /// bounds what two threads on one copy can gain, whatever the code), the
 /// core-to-core round trip and the ratio in the rounds with the cores near
-/// and far apart ([`core_round_trip_ns`]), and the ratio by pass for each
-/// state.
+/// and far apart ([`core_round_trip_ns`]), and the ratio and the ms per
+/// step by pass for each state (in a two-phase step the liquid stage's
+/// assembly and solve run beside the gas stage, so on two threads their
+/// times are those of a stage sharing the cores with the other).
 fn thread_rounds(_: &mut Criterion) {
     let (one, one_more, two) = (pool(1), pool(1), pool(2));
     for (name, preconditioner) in PRECONDITIONERS {
@@ -377,6 +382,22 @@ fn thread_rounds(_: &mut Criterion) {
                     ratio(one.solve, two.solve),
                     ratio(one.gas_stage, two.gas_stage),
                     ratio(one.correction, two.correction),
+                );
+                let ms =
+                    |t: &StageTimes, d: Duration| d.as_secs_f64() * 1e3 / t.steps.max(1) as f64;
+                let by_pass = |pass: fn(&StageTimes) -> Duration| {
+                    format!("{:.2}/{:.2}", ms(one, pass(one)), ms(two, pass(two)))
+                };
+                println!(
+                    "{case}: ms per step by pass, 1/2 threads, cores {state}: neighbours {}, explicit {}, density {}, assembly {}, solve {}, gas stage {}, correction {}; CG iterations per step {:.1}",
+                    by_pass(|t| t.neighbours),
+                    by_pass(|t| t.explicit),
+                    by_pass(|t| t.density),
+                    by_pass(|t| t.assembly),
+                    by_pass(|t| t.solve),
+                    by_pass(|t| t.gas_stage),
+                    by_pass(|t| t.correction),
+                    one.cg_iterations as f64 / one.steps.max(1) as f64,
                 );
             }
         }
@@ -634,5 +655,72 @@ fn shuffle(particles: &mut mps::particles::Particles) {
     p.id = order.iter().map(|&k| p.id[k]).collect();
 }
 
-criterion_group!(benches, step, thread_rounds);
+/// What one parallel loop costs on two threads, by the state of the cores:
+/// `x += c y` over 10^4 values (about the work of one of the CG's vector
+/// updates at 10^4 unknowns) timed one thread, two threads as the solver
+/// splits it (rayon, a grain of 256), two threads in two halves, and on
+/// two threads after 50 µs of work on the calling thread alone (the idle
+/// worker has gone to sleep by then and must be woken). Medians of
+/// [`HANDOVER_BATCHES`] batches of [`HANDOVER_LOOPS`] loops per round.
+fn handover(_: &mut Criterion) {
+    use rayon::prelude::*;
+    if !wanted("handover") {
+        return;
+    }
+    let (one, two) = (pool(1), pool(2));
+    let n = 10_000;
+    let y: Vec<f64> = (0..n).map(|i| i as f64).collect();
+    let mut x = vec![0.0; n];
+    let time_loop = |pool: &rayon::ThreadPool, x: &mut [f64], grain: usize, gap: Duration| {
+        let mut batches = Vec::with_capacity(HANDOVER_BATCHES);
+        for _ in 0..HANDOVER_BATCHES {
+            let mut spent = Duration::ZERO;
+            pool.install(|| {
+                for _ in 0..HANDOVER_LOOPS {
+                    let idle = Instant::now();
+                    while idle.elapsed() < gap {
+                        std::hint::spin_loop();
+                    }
+                    let start = Instant::now();
+                    x.par_iter_mut()
+                        .zip(&y)
+                        .with_min_len(grain)
+                        .for_each(|(x, y)| *x += 1e-3 * y);
+                    spent += start.elapsed();
+                }
+            });
+            batches.push(spent.as_secs_f64() * 1e6 / HANDOVER_LOOPS as f64);
+        }
+        median(&mut batches)
+    };
+    let mut by_state: [Vec<[f64; 4]>; 2] = [vec![], vec![]];
+    for _ in 0..ROUNDS {
+        let trip = core_round_trip_ns();
+        let gap = Duration::from_micros(50);
+        let costs = [
+            time_loop(&one, &mut x, 256, Duration::ZERO),
+            time_loop(&two, &mut x, 256, Duration::ZERO),
+            time_loop(&two, &mut x, n / 2, Duration::ZERO),
+            time_loop(&two, &mut x, 256, gap),
+        ];
+        by_state[usize::from(trip > FAR_APART_NS)].push(costs);
+    }
+    for (rounds, state) in by_state.iter().zip(["near", "far apart"]) {
+        if rounds.is_empty() {
+            continue;
+        }
+        let column = |k: usize| median(&mut rounds.iter().map(|c| c[k]).collect::<Vec<_>>());
+        println!(
+            "handover: cores {state} ({} rounds): x += c y over 10^4 values, µs per loop: one thread {:.2}; two threads {:.2} as the solver splits it, {:.2} in halves, {:.2} after 50 µs on one thread",
+            rounds.len(),
+            column(0),
+            column(1),
+            column(2),
+            column(3),
+        );
+    }
+    std::hint::black_box(&x);
+}
+
+criterion_group!(benches, step, thread_rounds, handover);
 criterion_main!(benches);

@@ -13,6 +13,10 @@ use ratatui::widgets::{Block, Clear, Paragraph, Sparkline, Wrap};
 
 /// Width of the side panel; the map takes the rest.
 const SIDE_WIDTH: u16 = 30;
+/// Rows of the run panel, borders aside.
+const STATS_ROWS: u16 = 14;
+/// The chart's height at the least (borders and two rows of bars).
+const MIN_CHART_HEIGHT: u16 = 4;
 
 /// Everything one frame shows.
 pub struct Screen<'a> {
@@ -32,12 +36,23 @@ pub fn draw(frame: &mut Frame, screen: &Screen) {
         Layout::horizontal([Constraint::Min(10), Constraint::Length(SIDE_WIDTH)]).areas(main);
     let [map_area, legend] =
         Layout::vertical([Constraint::Min(2), Constraint::Length(1)]).areas(map_column);
-    let [stats, chart] = Layout::vertical([Constraint::Length(16), Constraint::Min(3)]).areas(side);
+    // The chart only where the whole run panel fits above it: on a short
+    // terminal the tunables matter more than the history.
+    let panel = STATS_ROWS + 2;
+    let (stats, chart) = if side.height >= panel + MIN_CHART_HEIGHT {
+        let [stats, chart] =
+            Layout::vertical([Constraint::Length(panel), Constraint::Min(0)]).areas(side);
+        (stats, Some(chart))
+    } else {
+        (side, None)
+    };
 
     draw_map(frame, screen, map_area);
     frame.render_widget(Paragraph::new(legend_line(screen)), legend);
     draw_stats(frame, screen, stats);
-    draw_chart(frame, screen, chart);
+    if let Some(chart) = chart {
+        draw_chart(frame, screen, chart);
+    }
     frame.render_widget(
         Paragraph::new(footer_line(screen, footer.width as usize)),
         footer,
@@ -117,7 +132,26 @@ fn row(label: &str, value: String) -> Line<'static> {
     Line::from(vec![Span::raw(format!("{label:<9}")), Span::raw(value)])
 }
 
-pub fn stats_lines(screen: &Screen) -> Vec<Line<'static>> {
+/// The run panel's rows that fit in `rows` lines, in their order: when
+/// not all fit, those of least rank stay (the state, then the two
+/// thresholds the panel is there to tune, then time and the gas that
+/// reacts), so that a terminal over SSH too short for the panel still
+/// shows β_at and n0^a2.
+pub fn stats_lines(screen: &Screen, rows: usize) -> Vec<Line<'static>> {
+    let ranked = ranked_stats(screen);
+    let mut ranks: Vec<u8> = ranked.iter().map(|(rank, _)| *rank).collect();
+    ranks.sort_unstable();
+    let cut = ranks.get(rows).copied().unwrap_or(u8::MAX);
+    ranked
+        .into_iter()
+        .filter(|(rank, _)| *rank < cut)
+        .map(|(_, line)| line)
+        .collect()
+}
+
+/// Every row of the run panel with its rank (0 is kept longest; ranks
+/// are distinct).
+fn ranked_stats(screen: &Screen) -> Vec<(u8, Line<'static>)> {
     let s = screen.snapshot;
     let theme = screen.theme;
     let c = screen.controls;
@@ -148,52 +182,68 @@ pub fn stats_lines(screen: &Screen) -> Vec<Line<'static>> {
     };
     let n = |class| s.counts.get(class);
     vec![
-        Line::from(state),
-        row("t", format!("{:.4} s", s.time)),
+        (0, Line::from(state)),
+        (3, row("t", format!("{:.4} s", s.time))),
         // No step taken yet: no step size to show.
-        row(
-            "Δt",
-            if s.step == 0 {
-                "–".to_string()
-            } else {
-                format!("{:.2e} s", s.dt)
-            },
-        ),
-        row("step", s.step.to_string()),
-        row("steps/s", format!("{:.1}", s.steps_per_second)),
-        row("sim/wall", format!("{:.4}", s.sim_per_wall)),
-        // The gas count holds the reacting gas, the next row's part of it,
-        // so that gas turning reacting does not read as gas lost.
-        row(
-            "liq/gas",
-            format!(
-                "{} / {}",
-                n(DisplayClass::Liquid),
-                n(DisplayClass::Gas) + n(DisplayClass::ReactingGas)
+        (
+            10,
+            row(
+                "Δt",
+                if s.step == 0 {
+                    "–".to_string()
+                } else {
+                    format!("{:.2e} s", s.dt)
+                },
             ),
         ),
-        row("reacting", n(DisplayClass::ReactingGas).to_string()),
-        row(
-            "wall/dum",
-            format!("{} / {}", n(DisplayClass::Wall), n(DisplayClass::Dummy)),
+        (12, row("step", s.step.to_string())),
+        (5, row("steps/s", format!("{:.1}", s.steps_per_second))),
+        (11, row("sim/wall", format!("{:.4}", s.sim_per_wall))),
+        // The gas count holds the reacting gas, the next row's part of it,
+        // so that gas turning reacting does not read as gas lost.
+        (
+            6,
+            row(
+                "liq/gas",
+                format!(
+                    "{} / {}",
+                    n(DisplayClass::Liquid),
+                    n(DisplayClass::Gas) + n(DisplayClass::ReactingGas)
+                ),
+            ),
         ),
-        row("CG", format!("liquid {liquid_cg}  gas {gas_cg}")),
-        row("p max", format!("{} Pa", number(s.max_pressure))),
-        row(
-            "β_at",
-            format!("{}{}", number(s.beta_at), pending(c.beta_at, s.beta_at)),
+        (4, row("reacting", n(DisplayClass::ReactingGas).to_string())),
+        (
+            13,
+            row(
+                "wall/dum",
+                format!("{} / {}", n(DisplayClass::Wall), n(DisplayClass::Dummy)),
+            ),
         ),
-        row(
-            "n0^a2",
-            format!("{}{}", number(s.n0_a2), pending(c.n0_a2, s.n0_a2)),
+        (7, row("CG", format!("liquid {liquid_cg}  gas {gas_cg}"))),
+        (8, row("p max", format!("{} Pa", number(s.max_pressure)))),
+        (
+            1,
+            row(
+                "β_at",
+                format!("{}{}", number(s.beta_at), pending(c.beta_at, s.beta_at)),
+            ),
         ),
-        row("coupling", s.coupling.to_string()),
+        (
+            2,
+            row(
+                "n0^a2",
+                format!("{}{}", number(s.n0_a2), pending(c.n0_a2, s.n0_a2)),
+            ),
+        ),
+        (9, row("coupling", s.coupling.to_string())),
     ]
 }
 
 fn draw_stats(frame: &mut Frame, screen: &Screen, area: Rect) {
     let block = Block::bordered().title(" run ");
-    frame.render_widget(Paragraph::new(stats_lines(screen)).block(block), area);
+    let rows = block.inner(area).height as usize;
+    frame.render_widget(Paragraph::new(stats_lines(screen, rows)).block(block), area);
 }
 
 fn draw_chart(frame: &mut Frame, screen: &Screen, area: Rect) {

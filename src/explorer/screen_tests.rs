@@ -214,3 +214,62 @@ fn elided_text_keeps_its_start_and_twice_as_much_of_its_end() {
     assert_eq!(panels::elided("abcdefghij", 1), "…");
     assert_eq!(panels::elided("abcdefghij", 0), "");
 }
+
+#[test]
+fn a_short_terminal_keeps_the_thresholds_in_the_run_panel() {
+    let s = tiny_scene();
+    let mut asked = controls(&s);
+    asked.n0_a2 = 12.0;
+    let lines = text(&draw(&s, &asked, Theme::new(true), false, (40, 12))).join("\n");
+    for kept in [
+        "running",
+        "β_at     0.85",
+        "n0^a2    10 → 12",
+        "t        0.1250 s",
+    ] {
+        assert!(lines.contains(kept), "{kept:?} missing:\n{lines}");
+    }
+    // The chart gives its rows to the panel rather than squeezing it.
+    assert!(!lines.contains("kinetic energy"), "{lines}");
+    assert!(!lines.contains("wall/dum"), "{lines}");
+    // Tall enough for the whole panel: the chart comes back below it.
+    let lines = text(&draw(&s, &asked, Theme::new(true), false, (80, 21))).join("\n");
+    assert!(
+        lines.contains("wall/dum") && lines.contains("kinetic energy"),
+        "{lines}"
+    );
+}
+
+#[test]
+fn the_run_panel_gives_each_height_that_many_rows_in_order() {
+    let s = tiny_scene();
+    let controls = controls(&s);
+    let theme = Theme::new(true);
+    let view = View::default();
+    let screen = Screen {
+        snapshot: &s,
+        view: &view,
+        mode: ColourMode::Kind,
+        theme: &theme,
+        controls: &controls,
+        help: false,
+    };
+    let label = |line: &ratatui::text::Line| line.spans[0].content.trim().to_string();
+    let all: Vec<String> = panels::stats_lines(&screen, 100)
+        .iter()
+        .map(label)
+        .collect();
+    assert_eq!(all.len(), 14, "{all:?}");
+    for rows in 0..=all.len() {
+        let shown: Vec<String> = panels::stats_lines(&screen, rows)
+            .iter()
+            .map(label)
+            .collect();
+        assert_eq!(shown.len(), rows, "{shown:?}");
+        // A subsequence of the full panel: the order never changes.
+        let mut rest = all.iter();
+        assert!(shown.iter().all(|l| rest.any(|a| a == l)), "{shown:?}");
+    }
+    let three: Vec<String> = panels::stats_lines(&screen, 3).iter().map(label).collect();
+    assert_eq!(three, ["state", "β_at", "n0^a2"]);
+}

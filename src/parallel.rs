@@ -47,6 +47,83 @@ pub fn fill_rows<A: Send, B: Send>(
     );
 }
 
+/// Rows below which a row loop of [`split_rows`] stays on one thread.
+const MIN_ROWS_PER_PART: usize = 256;
+
+/// `f(first, rows)` on consecutive runs of `out`, one run per thread,
+/// `first` being the index of a run's first row; the runs hold about the
+/// same work, `work[i]` being the work before row `i` (a CSR matrix's
+/// `row_start`, so that a run holds about as many entries as another) or,
+/// for `None`, one unit a row. The first run is the calling thread's.
+///
+/// Why not rayon's own split: on two threads it hands a loop over in
+/// several pieces, each a hand-over between the cores, and each piece
+/// goes to whichever thread is free, so a row is written by one core in
+/// one loop and read by the other in the next. One run per thread, split
+/// by work rather than by rows (the rows of a pressure matrix in lattice
+/// order differ: at 10^4 particles the first half of the rows holds 17 %
+/// more entries than the second), made the two-thread step 2–4 % faster
+/// at 10^4 and 3·10^4 particles (README, Benchmarks). The result does not
+/// depend on the split: every row is computed alone. The price is that a
+/// loop waits for its slowest run: a thread slowed by other work on the
+/// machine is not relieved, as it is by rayon's pieces. The particle
+/// passes, whose cost per particle varies with its kind, lost with one
+/// run per thread split by count (docs/two-threads.md) and keep rayon's
+/// split.
+pub fn split_rows<T: Send>(
+    out: &mut [T],
+    work: Option<&[usize]>,
+    f: &(impl Fn(usize, &mut [T]) + Sync),
+) {
+    let parts = rayon::current_num_threads()
+        .min(out.len() / MIN_ROWS_PER_PART)
+        .max(1);
+    split_into(out, 0, work, parts, f);
+}
+
+/// `f(i, &mut out[i])` for every row, split as [`split_rows`] splits.
+pub fn for_rows<T: Send>(
+    out: &mut [T],
+    work: Option<&[usize]>,
+    f: &(impl Fn(usize, &mut T) + Sync),
+) {
+    split_rows(out, work, &|first, rows: &mut [T]| {
+        for (k, row) in rows.iter_mut().enumerate() {
+            f(first + k, row);
+        }
+    });
+}
+
+/// [`split_rows`] of `out` (rows `first..first + out.len()`) in `parts` runs.
+fn split_into<T: Send>(
+    out: &mut [T],
+    first: usize,
+    work: Option<&[usize]>,
+    parts: usize,
+    f: &(impl Fn(usize, &mut [T]) + Sync),
+) {
+    let n = out.len();
+    if parts <= 1 || n < 2 {
+        f(first, out);
+        return;
+    }
+    let left = parts / 2;
+    let mid = match work {
+        None => n * left / parts,
+        Some(w) => {
+            let (lo, hi) = (w[first], w[first + n]);
+            let target = lo + (hi - lo) * left / parts;
+            w[first..first + n].partition_point(|&s| s < target)
+        }
+    }
+    .clamp(1, n - 1);
+    let (a, b) = out.split_at_mut(mid);
+    rayon::join(
+        || split_into(a, first, work, left, f),
+        || split_into(b, first + mid, work, parts - left, f),
+    );
+}
+
 /// Frontier rows handed to one task of a [`FrontierSearch`] level (small:
 /// the frontier of a search from a free surface is a few rows of particles).
 const FRONTIER_CHUNK: usize = 64;

@@ -54,6 +54,7 @@
 use rayon::prelude::*;
 
 use super::sparse::{CsrMatrix, sparse_dot};
+use crate::parallel::{for_rows, split_rows};
 
 /// Strength threshold `θ` of the couplings that aggregation follows.
 const STRENGTH: f64 = 0.04;
@@ -73,9 +74,12 @@ const STALL_RATIO: f64 = 0.8;
 const MAX_LEVELS: usize = 16;
 /// Rows per chunk of the reductions (fixed: it sets their rounding).
 const REDUCTION_ROWS: usize = 2048;
-/// Rows per parallel task of the loops without a reduction (products,
-/// smoothing, vector updates): small, so that a level of a few thousand
-/// rows is still shared by the threads.
+/// Rows per parallel task of the setup's loops without a reduction: small,
+/// so that a level of a few thousand rows is still shared by the threads.
+/// The cycle's loops (products, smoothing, transfers) and the power
+/// iterations' products are split by [`split_rows`] and [`for_rows`]
+/// instead, one run of rows per thread holding about as many matrix
+/// entries as another.
 const ROW_GRAIN: usize = 256;
 /// Power iterations of the estimate of `λ_max(D⁻¹ A)`.
 const POWER_STEPS: usize = 4;
@@ -691,16 +695,14 @@ fn smooth(
 ) {
     let d = work_inv_diagonal;
     if from_zero {
-        x.par_iter_mut()
-            .enumerate()
-            .with_min_len(ROW_GRAIN)
-            .for_each(|(i, x)| *x = omega * d[i] * b[i]);
+        for_rows(x, None, &|i, x| *x = omega * d[i] * b[i]);
         return;
     }
     sweep(a, (d, omega), b, x, next);
-    x.par_chunks_mut(ROW_GRAIN)
-        .zip(next.par_chunks(ROW_GRAIN))
-        .for_each(|(x, y)| x.copy_from_slice(y));
+    let next: &[f64] = next;
+    split_rows(x, None, &|first, x| {
+        x.copy_from_slice(&next[first..first + x.len()]);
+    });
 }
 
 /// One damped Jacobi sweep from `from` into `into`:
@@ -713,10 +715,9 @@ fn sweep(
     into: &mut [f64],
 ) {
     let d = inv_diagonal;
-    into.par_iter_mut()
-        .enumerate()
-        .with_min_len(ROW_GRAIN)
-        .for_each(|(i, y)| *y = from[i] + omega * d[i] * (b[i] - a.row_dot(i, from)));
+    for_rows(into, Some(&a.row_start), &|i, y| {
+        *y = from[i] + omega * d[i] * (b[i] - a.row_dot(i, from));
+    });
 }
 
 /// An upper estimate of the largest eigenvalue of `D⁻¹ A`: 1.1 times the
@@ -742,10 +743,9 @@ fn largest_eigenvalue(
     let mut estimate = 0.0;
     for _ in 0..POWER_STEPS {
         let vr: &[f64] = v;
-        w.par_iter_mut()
-            .enumerate()
-            .with_min_len(ROW_GRAIN)
-            .for_each(|(i, w)| *w = inv_diagonal[i] * a.row_dot(i, vr));
+        for_rows(w, Some(&a.row_start), &|i, w| {
+            *w = inv_diagonal[i] * a.row_dot(i, vr);
+        });
         let (vv, ww) = (norm_squared(v, partials), norm_squared(w, partials));
         if !(vv > 0.0 && ww > 0.0) {
             break;
@@ -772,18 +772,12 @@ fn norm_squared(v: &[f64], partials: &mut Vec<f64>) -> f64 {
 
 /// `r = b − A x`.
 fn residual(a: &CsrMatrix, b: &[f64], x: &[f64], r: &mut [f64]) {
-    r.par_iter_mut()
-        .enumerate()
-        .with_min_len(ROW_GRAIN)
-        .for_each(|(i, r)| *r = b[i] - a.row_dot(i, x));
+    for_rows(r, Some(&a.row_start), &|i, r| *r = b[i] - a.row_dot(i, x));
 }
 
 /// `y = M x` for a rectangular `m`.
 fn multiply(m: &CsrMatrix, x: &[f64], y: &mut [f64]) {
-    y.par_iter_mut()
-        .enumerate()
-        .with_min_len(ROW_GRAIN)
-        .for_each(|(i, y)| *y = m.row_dot(i, x));
+    for_rows(y, Some(&m.row_start), &|i, y| *y = m.row_dot(i, x));
 }
 
 /// The way up from level `k`: `x ← x + P x_c` (the coarse correction),
@@ -800,14 +794,10 @@ fn correct_and_smooth(
 ) {
     let current: &[f64] = x;
     let scratch = &mut scratch[..current.len()];
-    scratch
-        .par_iter_mut()
-        .enumerate()
-        .with_min_len(ROW_GRAIN)
-        .for_each(|(i, s)| {
-            let (cols, vals) = prolongator.row(i);
-            *s = current[i] + sparse_dot(cols, vals, coarse_x);
-        });
+    for_rows(scratch, Some(&prolongator.row_start), &|i, s| {
+        let (cols, vals) = prolongator.row(i);
+        *s = current[i] + sparse_dot(cols, vals, coarse_x);
+    });
     sweep(a, smoother, b, scratch, x);
 }
 

@@ -48,6 +48,7 @@ use rayon::prelude::*;
 use super::amg::Multigrid;
 use super::ic0::{Ic0, ic_parts};
 use super::sparse::CsrMatrix;
+use crate::parallel::{for_rows, split_rows};
 use crate::solver::settings::Preconditioner;
 
 /// Length of the fixed chunks over which reductions are split (and rows of
@@ -55,11 +56,12 @@ use crate::solver::settings::Preconditioner;
 /// rounding of the results, not their independence of the thread count.
 pub const REDUCTION_CHUNK: usize = 4096;
 
-/// Rows per parallel task of the matrix-vector products and the
-/// element-wise updates. Much smaller than [`REDUCTION_CHUNK`]: a system of
-/// 5,000–15,000 unknowns (a typical liquid stage) is two to four reduction
-/// chunks, which two threads cannot share evenly. The products carry no
-/// reduction, so the grain does not change a result.
+/// Rows per parallel task of the Jacobi preconditioner's loop. Much smaller
+/// than [`REDUCTION_CHUNK`]: a system of 5,000–15,000 unknowns (a typical
+/// liquid stage) is two to four reduction chunks, which two threads cannot
+/// share evenly. The matrix-vector products and the `p` update are split
+/// by [`split_rows`] instead, one run of rows per thread; neither carries a
+/// reduction, so how they are split does not change a result.
 const ROW_GRAIN: usize = 256;
 
 /// Result of one solve.
@@ -330,19 +332,13 @@ fn dot(a: &[f64], b: &[f64], partials: &mut [[f64; 2]]) -> f64 {
 
 /// `r = b - A x`; returns `|r|²`.
 fn residual(a: &CsrMatrix, b: &[f64], x: &[f64], r: &mut [f64], partials: &mut [[f64; 2]]) -> f64 {
-    r.par_iter_mut()
-        .enumerate()
-        .with_min_len(ROW_GRAIN)
-        .for_each(|(i, r)| *r = b[i] - a.row_dot(i, x));
+    for_rows(r, Some(&a.row_start), &|i, r| *r = b[i] - a.row_dot(i, x));
     in_order_dot(r, r, partials)
 }
 
 /// `q = A p`; returns `p · q`.
 fn mul_dot(a: &CsrMatrix, p: &[f64], q: &mut [f64], partials: &mut [[f64; 2]]) -> f64 {
-    q.par_iter_mut()
-        .enumerate()
-        .with_min_len(ROW_GRAIN)
-        .for_each(|(i, q)| *q = a.row_dot(i, p));
+    for_rows(q, Some(&a.row_start), &|i, q| *q = a.row_dot(i, p));
     in_order_dot(p, q, partials)
 }
 
@@ -422,11 +418,9 @@ fn update_jacobi(
 
 /// `p = z + β p`.
 fn update_direction(p: &mut [f64], z: &[f64], beta: f64) {
-    p.par_chunks_mut(ROW_GRAIN)
-        .zip(z.par_chunks(ROW_GRAIN))
-        .for_each(|(p, z)| {
-            for (p, z) in p.iter_mut().zip(z) {
-                *p = z + beta * *p;
-            }
-        });
+    split_rows(p, None, &|first, p| {
+        for (p, z) in p.iter_mut().zip(&z[first..]) {
+            *p = z + beta * *p;
+        }
+    });
 }

@@ -60,21 +60,27 @@ fn controls(s: &Snapshot) -> Controls {
 fn draw(s: &Snapshot, controls: &Controls, theme: Theme, help: bool, size: (u16, u16)) -> Buffer {
     let mut terminal = Terminal::new(TestBackend::new(size.0, size.1)).unwrap();
     terminal
-        .draw(|frame| {
-            panels::draw(
-                frame,
-                &Screen {
-                    snapshot: s,
-                    view: &View::default(),
-                    mode: ColourMode::Kind,
-                    theme: &theme,
-                    controls,
-                    help,
-                },
-            )
-        })
+        .draw(|frame| panels::draw(frame, &screen(s, controls, &theme, &View::default(), help)))
         .unwrap();
     terminal.backend().buffer().clone()
+}
+
+/// The screen of `s` in the kind colours.
+fn screen<'a>(
+    s: &'a Snapshot,
+    controls: &'a Controls,
+    theme: &'a Theme,
+    view: &'a View,
+    help: bool,
+) -> Screen<'a> {
+    Screen {
+        snapshot: s,
+        view,
+        mode: ColourMode::Kind,
+        theme,
+        controls,
+        help,
+    }
 }
 
 fn text(buf: &Buffer) -> Vec<String> {
@@ -244,16 +250,8 @@ fn a_short_terminal_keeps_the_thresholds_in_the_run_panel() {
 fn the_run_panel_gives_each_height_that_many_rows_in_order() {
     let s = tiny_scene();
     let controls = controls(&s);
-    let theme = Theme::new(true);
-    let view = View::default();
-    let screen = Screen {
-        snapshot: &s,
-        view: &view,
-        mode: ColourMode::Kind,
-        theme: &theme,
-        controls: &controls,
-        help: false,
-    };
+    let (theme, view) = (Theme::new(true), View::default());
+    let screen = screen(&s, &controls, &theme, &view, false);
     let label = |line: &ratatui::text::Line| line.spans[0].content.trim().to_string();
     let all: Vec<String> = panels::stats_lines(&screen, 100)
         .iter()

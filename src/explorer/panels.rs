@@ -139,6 +139,7 @@ fn row(label: &str, value: String) -> Line<'static> {
 /// shows β_at and n0^a2.
 pub fn stats_lines(screen: &Screen, rows: usize) -> Vec<Line<'static>> {
     let ranked = ranked_stats(screen);
+    debug_assert_eq!(ranked.len(), usize::from(STATS_ROWS));
     let mut ranks: Vec<u8> = ranked.iter().map(|(rank, _)| *rank).collect();
     ranks.sort_unstable();
     let cut = ranks.get(rows).copied().unwrap_or(u8::MAX);

@@ -11,7 +11,7 @@
 //! # Setup (at every solve: the matrix changes every time step)
 //! Level by level, from the caller's matrix `A`:
 //! 1. *Strong couplings*: `j` is strongly coupled to `i` when
-//!    `|a_ij| ≥ θ √(a_ii a_jj)`, with `θ = ` [`STRENGTH`]. For the MPS
+//!    `|a_ij| ≥ θ √(a_ii a_jj)`, with `θ = ` `STRENGTH`. For the MPS
 //!    Laplacian (`re = 4 l0`) these are the eight nearest lattice neighbours.
 //! 2. *Aggregation*, greedy in row order (sequential, so it depends on the
 //!    matrix alone): a row whose strong neighbours are all free founds an
@@ -26,9 +26,9 @@
 //! 4. *Coarse matrix* `A_c = Pᵀ A P` (two sparse products, in parallel by
 //!    blocks of rows).
 //!
-//! It stops at [`COARSEST_ROWS`] rows, or when a level no longer shrinks;
+//! It stops at `COARSEST_ROWS` rows, or when a level no longer shrinks;
 //! the coarsest level is solved by dense Cholesky (or, if coarsening stalled
-//! above [`DENSE_ROWS`], by two smoothing sweeps).
+//! above `DENSE_ROWS`, by two smoothing sweeps).
 //!
 //! # Cycle
 //! Damped Jacobi from zero (`x = ω D⁻¹ b`), restriction `Pᵀ` of the

@@ -265,14 +265,14 @@ pub struct TwoPhaseSettings {
     /// Count threshold n0^a2: a gas particle with at least this many liquid
     /// neighbours (step weight within the density radius) is reacting gas. ≥ 1.
     pub n0_a2: f64,
-    /// **[choice]** beyond the seed: the count threshold that keeps a gas
+    /// **\[choice\]** beyond the seed: the count threshold that keeps a gas
     /// particle reacting if it reacted at the previous step (a hold against
     /// flicker at the thresholds). 0 (the default) is no hold, the seed's
     /// rule; otherwise at least 1, and taken as `n0_a2` where it exceeds it.
     pub reacting_hold: f64,
     /// Which pressure moves reacting gas.
     pub reacting_motion: ReactingMotion,
-    /// **[choice]** beyond the seed (improved coupling only): a free-surface
+    /// **\[choice\]** beyond the seed (improved coupling only): a free-surface
     /// liquid particle bordering a sealed gas body (a trapped pocket or a
     /// bubble: gas with no path to the gas free surface) takes the body's
     /// mean gas-stage pressure of the previous step as its Dirichlet value,
@@ -288,7 +288,7 @@ pub enum ReactingMotion {
     /// With the gas stage, like all gas (the seed's eq. 6). Nothing carries
     /// the liquid's pressure to the gas, so bubbles do not rise.
     GasStage,
-    /// **[choice]** With the liquid stage it takes part in: liquid inertia,
+    /// **\[choice\]** With the liquid stage it takes part in: liquid inertia,
     /// gas weight. The liquid's pressure gradient then lifts it with about
     /// `g`, the start of a 2D bubble's rise (added mass = displaced mass).
     LiquidStage,
@@ -379,7 +379,7 @@ pub struct GasSettings {
     /// Absolute pressure of the atmosphere \[Pa\]: pressures in `mps` are
     /// relative to it, and the gas laws need the absolute value.
     pub atmospheric_pressure: f64,
-    /// **[choice]** Free-surface threshold of the gas stage: a gas (or
+    /// **\[choice\]** Free-surface threshold of the gas stage: a gas (or
     /// near-gas liquid or wall) particle is on the edge of the modelled gas,
     /// at atmospheric pressure, if its number density over every neighbour
     /// is below `surface_beta · n0`. Lower than the liquid's β (0.97): a

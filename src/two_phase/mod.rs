@@ -476,7 +476,7 @@ impl GasBodies {
 /// The number density an interior particle has when the square lattice is
 /// compressed uniformly to density ratio `x = ρ/ρ0`: the lattice spacing
 /// becomes `l0/√x`, so it is the lattice sum for radius `re √x` (in l0).
-/// **[choice]** The seed's eq. 12 takes `n0c − n0 ∝ ρ − ρ0`; on a real
+/// **\[choice\]** The seed's eq. 12 takes `n0c − n0 ∝ ρ − ρ0`; on a real
 /// lattice `n` grows faster than `ρ` (by `(n0 + N0)/(2 n0)` ≈ 1.42 at
 /// `re = 2.1 l0`), so a linear map would misstate the gas law by that factor.
 ///

@@ -19,7 +19,7 @@
 //! set and the set only grows, so the result is the same whatever the
 //! particle order or thread count.
 //!
-//! **[choice]** beyond the seed, off unless a scene sets it: a hold. A
+//! **\[choice\]** beyond the seed, off unless a scene sets it: a hold. A
 //! particle that reacted at the previous step passes the count test with
 //! fewer neighbours (`n0_a2_held`), so entrained air that the flow shuffles
 //! at the edge of the thresholds does not flicker in and out of the liquid

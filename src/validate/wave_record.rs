@@ -128,7 +128,7 @@ pub fn mean_height(waves: &[Wave]) -> Option<f64> {
 /// the wave's period; every sample counts, so the roughness of the surface
 /// averages out where the crossings of one wave are only two samples each.
 ///
-/// Searched over periods within a factor [`RANGE`] of `guess`: the misfit of a
+/// Searched over periods within a factor `RANGE` of `guess`: the misfit of a
 /// record a few periods long has one minimum there. `None` if the best fit
 /// lies at either end of that range, or the record has fewer than two
 /// periods of samples after `after`.

@@ -28,7 +28,7 @@ fn a_bad_scene_is_reported_before_the_terminal_is_touched() {
 }
 
 #[test]
-fn the_default_scene_opens_away_from_the_repository() {
+fn the_default_scene_is_the_breaking_wave_and_opens_away_from_the_repository() {
     // A folder without cases/: the copy built into the binary is laid out
     // and checked, so what stops the explorer is the missing terminal, not
     // a missing file; nothing is written.
@@ -41,6 +41,8 @@ fn the_default_scene_opens_away_from_the_repository() {
         "{stderr}"
     );
     assert!(stderr.contains("the explorer needs a terminal"), "{stderr}");
+    // The scene it names is the breaking wave's.
+    assert!(stderr.contains("cases/breaking_wave.toml"), "{stderr}");
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
 }
 
@@ -73,17 +75,6 @@ fn without_a_terminal_the_explorer_refuses_and_writes_nothing() {
         !dir.path().join("out").exists(),
         "no output folder was made"
     );
-}
-
-#[test]
-fn without_a_case_the_default_scene_is_the_breaking_wave() {
-    // In an empty folder the default scene path does not resolve: the error
-    // names it, which shows which scene the explorer would open.
-    let dir = tempfile::tempdir().unwrap();
-    let out = mps(&[], dir.path());
-    assert_eq!(out.status.code(), Some(2));
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("cases/breaking_wave.toml"), "{stderr}");
 }
 
 #[test]

@@ -137,7 +137,13 @@ fn start_explorer(case: &Path, out: &Path, env: &str) -> Tmux {
 /// Quits with `q` and checks the exit code and that the terminal is sane.
 fn quit_and_check(tmux: &Tmux, exit_code: i32) -> String {
     tmux.keys(&["q"]);
-    let after = tmux.wait_for("the shell after quitting", |s| s.contains("stty-42"));
+    after_exit(tmux, exit_code)
+}
+
+/// Waits for the explorer to have ended, checks its exit code and that the
+/// terminal is sane again; returns the screen.
+fn after_exit(tmux: &Tmux, exit_code: i32) -> String {
+    let after = tmux.wait_for("the shell after the explorer", |s| s.contains("stty-42"));
     assert!(after.contains(&format!("mps-exit={exit_code}:")), "{after}");
     assert!(
         after.contains("icanon echo stty-42"),
@@ -307,16 +313,7 @@ fn a_signal_saves_a_checkpoint_and_restores_the_terminal() {
         .status()
         .unwrap();
     assert!(killed.success());
-    let after = tmux.wait_for("the shell after the signal", |s| s.contains("stty-42"));
-    assert!(after.contains("mps-exit=4:"), "{after}");
-    assert!(
-        after.contains("icanon echo stty-42"),
-        "cooked mode and echo: {after}"
-    );
-    assert!(
-        !after.contains("coupling"),
-        "the alternate screen is left: {after}"
-    );
+    let after = after_exit(&tmux, 4);
     assert!(
         after.contains("mps: interrupted; checkpoint at t ="),
         "{after}"

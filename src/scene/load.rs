@@ -829,8 +829,6 @@ fn check_outlines(
     fluid_tables: &[Table<'_>],
     wall_places: &[WallPlaces],
 ) -> Result<(), SceneError> {
-    // A polygon thinned past its own width is no region: too few points,
-    // no area, or edges that cross.
     for (r, region) in scene.regions.iter().enumerate() {
         let Shape::Polygon { points } = geometry::thinned(region, scene.spacing) else {
             continue;
